@@ -1,0 +1,247 @@
+"""Plan one leg: a safe, flyable 3D path between two points among buildings (3DE-PP, improved).
+
+1. Refuse what cannot be planned: a start or goal inside a safety zone or above the ceiling.
+2. Take-off: a vertical take-off vehicle climbs straight up to cruise altitude (and descends
+   straight down at the goal); a fixed-wing one climbs within its pitch limit on the way.
+3. Search waypoints on straight segments around the envelopes (`core.leg_search`).
+4. Make the waypoint polyline flyable with 3D Dubins paths between consecutive waypoints, with
+   headings and flight-path angles from eqs. 7-9 (taken, at interior waypoints, along the
+   bisector of the incoming and outgoing directions so that the turns round the corner outside
+   the obstacle rather than into it), sampled at the requested step, and check the samples
+   against the envelopes again. Where the rounding still touches one, search again with a wider
+   margin.
+5. Verify the sampled path with the independent verifier against the real prisms; a path that
+   fails it is a bug and raises `UnsafePathError`, it is never returned.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import time
+from collections.abc import Sequence
+
+import numpy as np
+
+from core.dubins import dubins_path_3d
+from core.energy import path_energy_wh, path_length_m
+from core.leg_search import LegSearch, Point3, SearchFailure, SearchGoal, SearchSettings
+from core.model import (
+    Configuration,
+    Decision,
+    FailureReason,
+    FloatArray,
+    LegFailure,
+    LegResult,
+    PlanningParams,
+    UnsafePathError,
+    Vehicle,
+)
+from core.obstacles import EnvelopeLayer, ObstacleIndex
+from core.verify import verify_path, violations
+
+VERIFY_SLACK_M = 0.2
+"""Extra distance a start or goal must keep beyond r, so that the verifier's conservative
+bound (it densifies the path and subtracts half its spacing) still passes next to it."""
+MARGIN_SCHEDULE = (0.3, 0.8, 1.6)
+"""Search margins, in horizontal turning radii, tried in turn when the rounded path touches an
+envelope."""
+FIXED_WING_ATTEMPTS = (("glide", 0.3), ("helix", 0.3), ("glide", 0.8), ("helix", 0.8),
+                       ("helix", 1.6))
+"""A fixed-wing vehicle first tries to climb out and glide in on straight slopes; where there
+is no room for them, it climbs and descends in a helix over the start and the goal."""
+
+
+def _hard_margin(params: PlanningParams) -> float:
+    """How far outside an envelope every sample must stay: covers the chord between samples."""
+    return 0.5 + 0.25 * params.sample_step_m
+
+
+def _failure(reason: FailureReason, message: str, obstacles: ObstacleIndex,
+             building: int | None, decisions: tuple[Decision, ...] = ()) -> LegFailure:
+    building_id = obstacles.buildings[building].id if building is not None else None
+    return LegFailure(reason, message, building_id, decisions)
+
+
+def _vertical(x: float, y: float, z0: float, z1: float, step: float) -> FloatArray:
+    n = max(1, math.ceil(abs(z1 - z0) / step))
+    z = np.linspace(z0, z1, n + 1)
+    return np.column_stack([np.full(n + 1, x), np.full(n + 1, y), z])
+
+
+def _configurations(points: Sequence[Point3], vehicle: Vehicle) -> list[Configuration]:
+    """Poses at the waypoints: heading and pitch of the incoming direction at the end, of the
+    outgoing one at the start, and of the bisector in between (eqs. 7-9 on unit vectors)."""
+    poses = []
+    climb, descent = vehicle.max_climb_rad, vehicle.max_descent_rad
+    count = len(points)
+    headings = [math.atan2(b[1] - a[1], b[0] - a[0]) for a, b in itertools.pairwise(points)
+                if math.hypot(b[0] - a[0], b[1] - a[1]) > 1e-9]
+    for i, p in enumerate(points):
+        vectors = []
+        if i > 0:
+            vectors.append(np.subtract(p, points[i - 1]))
+        if i < count - 1:
+            vectors.append(np.subtract(points[i + 1], p))
+        units = [v / np.linalg.norm(v) for v in vectors if np.linalg.norm(v) > 1e-9]
+        direction = np.sum(units, axis=0) if units else np.array([1.0, 0.0, 0.0])
+        horizontal = math.hypot(direction[0], direction[1])
+        if horizontal > 1e-9:
+            heading = math.atan2(direction[1], direction[0])
+        else:
+            # A vertical step (a fixed-wing helix climb or descent): face the way it goes on.
+            heading = headings[0] if i == 0 or not headings else headings[-1]
+        pitch = math.atan2(direction[2], horizontal)
+        poses.append(Configuration(p[0], p[1], p[2], heading, min(max(pitch, -descent), climb)))
+    return poses
+
+
+def _smooth(points: Sequence[Point3], vehicle: Vehicle, step: float
+            ) -> tuple[FloatArray, tuple[Configuration, ...]] | None:
+    """Samples of the 3D Dubins path through the waypoints, or None where one is missing."""
+    poses = _configurations(points, vehicle)
+    chunks = []
+    for a, b in itertools.pairwise(poses):
+        path = dubins_path_3d(a, b, vehicle.min_turn_radius_m, vehicle.min_vertical_radius_m,
+                              vehicle.max_climb_rad, vehicle.max_descent_rad)
+        if path is None:
+            return None
+        chunks.append(path.sample(step)[:-1])
+    chunks.append(np.asarray([[poses[-1].x, poses[-1].y, poses[-1].z]]))
+    return np.vstack(chunks), tuple(poses)
+
+
+def _dedupe(points: Sequence[Point3]) -> list[Point3]:
+    kept = [points[0]]
+    for p in points[1:]:
+        if math.dist(p, kept[-1]) > 1e-6:
+            kept.append(p)
+    return kept
+
+
+def plan_leg(
+    start: Sequence[float],
+    goal: Sequence[float],
+    obstacles: ObstacleIndex,
+    vehicle: Vehicle,
+    params: PlanningParams,
+    payload_kg: float = 0.0,
+    *,
+    strategy: str = "energy",
+) -> LegResult | LegFailure:
+    """Plan a leg from `start` to `goal` ((x, y, z) local metres, z above the ground).
+
+    `strategy` is "energy" (best first on energy, the default) or "paper" (the seed paper's
+    depth-first waypoint selection). Returns a verified `LegResult`, or a `LegFailure` with the
+    reason and the building involved; never a path that fails verification.
+    """
+    began = time.perf_counter()
+    deadline = began + params.time_budget_s
+    if strategy not in ("energy", "paper"):
+        raise ValueError(f"unknown strategy {strategy!r}")
+    if not 0.0 <= payload_kg <= vehicle.max_payload_kg:
+        raise ValueError(f"payload_kg {payload_kg} outside [0, {vehicle.max_payload_kg}]")
+    s = tuple(float(v) for v in start[:3])
+    g = tuple(float(v) for v in goal[:3])
+    if len(s) != 3 or len(g) != 3 or not all(math.isfinite(v) for v in s + g):
+        raise ValueError("start and goal must be finite (x, y, z)")
+    if s[2] < 0 or g[2] < 0:
+        raise ValueError("heights are above the ground: z must be >= 0")
+    r = params.safety_distance_m
+    for point, reason, name in ((s, FailureReason.START_IN_SAFETY_ZONE, "start"),
+                                (g, FailureReason.GOAL_IN_SAFETY_ZONE, "goal")):
+        if point[2] > params.max_altitude_m:
+            return _failure(FailureReason.ABOVE_MAX_ALTITUDE,
+                            f"the {name} is above the ceiling of {params.max_altitude_m} m",
+                            obstacles, None)
+        clearance, nearest = obstacles.clearance(point, r + 1.0)
+        if clearance < r + VERIFY_SLACK_M:
+            return _failure(reason, f"the {name} is {clearance:.2f} m from a building, "
+                            f"inside the safety distance of {r} m", obstacles, nearest)
+
+    layer = obstacles.layer(r)
+    hard = _hard_margin(params)
+    cruise = params.cruise_altitude_m
+    last: LegFailure | None = None
+    attempts = (tuple(("vertical", f) for f in MARGIN_SCHEDULE) if vehicle.vertical_takeoff
+                else FIXED_WING_ATTEMPTS)
+    for mode, factor in attempts:
+        grow = hard + factor * vehicle.min_turn_radius_m
+        if mode == "glide":
+            node_start: Point3 = (s[0], s[1], s[2])
+            search_goal = SearchGoal(g[0], g[1], g[2], column=False)
+        else:
+            node_start = (s[0], s[1], max(s[2], cruise))
+            search_goal = SearchGoal(g[0], g[1], g[2], column=True)
+        exempt = frozenset(
+            layer.containing((s[0], s[1], 0.0), grow, hard)
+            + layer.containing((g[0], g[1], 0.0), grow, hard)
+        )
+        settings = SearchSettings(
+            vehicle=vehicle, payload_kg=payload_kg, cruise_altitude_m=cruise,
+            max_altitude_m=params.max_altitude_m, grow_m=grow, hard_grow_m=hard,
+            top_margin_m=hard + 1.0, allow_fly_over=params.allow_fly_over,
+            strategy=strategy, deadline=deadline,
+        )
+        ids = [b.id for b in obstacles.buildings]
+        found = LegSearch(layer, ids, node_start, search_goal, settings, exempt=exempt).run()
+        if isinstance(found, SearchFailure):
+            building = int(layer.owner[found.building_index]) if (
+                found.building_index is not None) else None
+            failure = _failure(found.reason, found.message, obstacles, building, found.decisions)
+            if found.reason is FailureReason.BUDGET_EXHAUSTED:
+                return failure
+            last = failure
+            continue
+        points = list(found.points)
+        if mode != "glide":
+            points.append((g[0], g[1], points[-1][2]))
+        if mode == "helix":
+            points = [s, *points, g]
+        flown = _dedupe(points)
+        smoothed = _smooth(flown, vehicle, params.sample_step_m) if len(flown) > 1 else (
+            np.asarray([flown[0]]), tuple(_configurations(flown, vehicle)))
+        if smoothed is None or _touches(layer, smoothed[0], hard, exempt):
+            last = _failure(FailureReason.BLOCKED,
+                            "the flyable path could not keep clear of the envelopes",
+                            obstacles, None, found.decisions)
+            if time.perf_counter() > deadline:
+                return _failure(FailureReason.BUDGET_EXHAUSTED,
+                                "the planning time budget ran out", obstacles, None)
+            continue
+        samples, poses = smoothed
+        if mode == "vertical":
+            up = _vertical(s[0], s[1], s[2], node_start[2], params.sample_step_m)
+            down = _vertical(g[0], g[1], samples[-1, 2], g[2], params.sample_step_m)
+            samples = np.vstack([up[:-1], samples, down[1:]])
+        return _finish(samples, poses, found.decisions, obstacles, vehicle, params, payload_kg)
+    assert last is not None
+    return last
+
+
+def _touches(layer: EnvelopeLayer, samples: FloatArray, hard: float, exempt: frozenset[int]
+             ) -> bool:
+    if layer.first_point_conflict(samples, hard, hard, skip=exempt) is not None:
+        return True
+    return bool(exempt) and layer.exact_samples_conflict(samples, exempt, hard) is not None
+
+
+def _finish(samples: FloatArray, poses: tuple[Configuration, ...],
+            decisions: tuple[Decision, ...], obstacles: ObstacleIndex, vehicle: Vehicle,
+            params: PlanningParams, payload_kg: float) -> LegResult:
+    report = verify_path(samples, obstacles.prisms, vertical_ends=vehicle.vertical_takeoff)
+    broken = violations(report, vehicle, params)
+    if broken:
+        raise UnsafePathError("planned path failed verification: " + "; ".join(broken))
+    length = path_length_m(samples)
+    if not decisions:
+        decisions = (Decision("direct", None, "the straight path is clear"),)
+    return LegResult(
+        waypoints=poses,
+        samples=samples,
+        length_m=length,
+        energy_wh=path_energy_wh(samples, vehicle, payload_kg),
+        duration_s=length / vehicle.cruise_speed_mps,
+        decisions=decisions,
+        report=report,
+    )

@@ -1,0 +1,488 @@
+"""The waypoint search of 3DE-PP (paper Algorithms 1-3), on straight segments between waypoints.
+
+The paper's loop keeps a stack of pending targets (its C_a): fly straight towards the top one;
+where the segment enters an envelope, push the fly-around or fly-over waypoints made for that
+envelope and try again; where it is clear, commit the segment (its P_a). Every state of that
+loop is (where we are, the pending stack), so the loop is a search over those states:
+
+- `strategy="paper"` follows the paper: depth first, candidates ordered by rules 1-4 and
+  Algorithm 3, backtracking to the next candidate only where one leads nowhere.
+- `strategy="energy"` (the default) is best first on energy spent plus the energy of the
+  straight polyline through the pending targets, so it returns the cheapest of the candidate
+  paths the paper's waypoints can make, not merely the first one found.
+
+Segments are straight here; `core.leg_planner` turns the waypoints into a flyable 3D Dubins path
+and checks it again. Envelopes are grown by a search margin so that the rounding of corners by
+the Dubins turns stays outside the real envelope. Each edge changes height only near one end
+(climbing just before a fly-over point, descending just before a lower target), at a slope
+below the vehicle's limit, so that the Dubins path has room for its vertical arcs.
+"""
+
+from __future__ import annotations
+
+import heapq
+import itertools
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from core.energy import segment_energy_wh
+from core.model import Decision, FailureReason, Vehicle
+from core.obstacles import EnvelopeLayer, SegmentConflict
+from core.waypoints import Ellipse, fly_around_points, line_crossing
+
+Point3 = tuple[float, float, float]
+
+SLOPE_USE = 0.7
+"""Fraction of the vehicle's climb and descent limits that straight segments may use: the rest
+is left for the vertical arcs of the Dubins path."""
+TANGENT_CLEARANCE_M = 0.5
+"""Waypoints are made on ellipses this much larger than the ones conflicts are checked against,
+so the new segments clear them by a margin instead of grazing them (a grazing segment is
+judged by rounding, and the search then creeps along the boundary)."""
+HEURISTIC_WEIGHT = 1.0
+"""Weight of the estimate in best-first search: 1 is A*; more expands fewer states."""
+MAX_PENDING = 16
+"""Deepest pending stack: deeper means the search is circling, not progressing."""
+
+
+@dataclass(frozen=True)
+class SearchSettings:
+    """What the search needs to know about the vehicle, the airspace and its margins."""
+
+    vehicle: Vehicle
+    payload_kg: float
+    cruise_altitude_m: float
+    max_altitude_m: float
+    grow_m: float
+    """How much the ellipses are grown for the search (safety margin plus corner margin)."""
+    hard_grow_m: float
+    """The smaller margin a waypoint itself must keep from every envelope."""
+    top_margin_m: float
+    """How far above an envelope's top a fly-over passes."""
+    allow_fly_over: bool
+    strategy: str
+    deadline: float
+    max_expansions: int = 4000
+
+
+@dataclass(frozen=True)
+class SearchGoal:
+    """Where the leg ends. A vertical-landing goal is a column: any altitude above (x, y)
+    will do, the descent is added afterwards. Otherwise the goal is the point itself."""
+
+    x: float
+    y: float
+    z: float
+    column: bool
+
+
+@dataclass
+class _State:
+    position: Point3
+    pending: tuple[Point3 | None, ...]
+    """Targets still to reach, the next first; None stands for the goal."""
+    g: float
+    parent: _State | None = None
+    via: tuple[Point3, ...] = ()
+    decisions: tuple[Decision, ...] = ()
+    last_avoided: int | None = None
+    f: float = field(default=0.0)
+
+
+@dataclass(frozen=True)
+class SearchResult:
+    points: tuple[Point3, ...]
+    """The polyline from the start node to the goal (for a column goal: above it)."""
+    decisions: tuple[Decision, ...]
+    energy_wh: float
+
+
+@dataclass(frozen=True)
+class SearchFailure:
+    reason: FailureReason
+    message: str
+    building_index: int | None
+    decisions: tuple[Decision, ...] = ()
+
+
+class LegSearch:
+    """One search for one leg; create, then call `run()` once."""
+
+    def __init__(
+        self,
+        layer: EnvelopeLayer,
+        building_ids: Sequence[str],
+        start: Point3,
+        goal: SearchGoal,
+        settings: SearchSettings,
+        *,
+        exempt: frozenset[int],
+    ) -> None:
+        self.layer = layer
+        self.building_ids = building_ids
+        self.start = start
+        self.goal = goal
+        self.s = settings
+        self.exempt = exempt
+        vehicle = settings.vehicle
+        self.climb_slope = math.tan(SLOPE_USE * vehicle.max_climb_rad)
+        self.descent_slope = math.tan(SLOPE_USE * vehicle.max_descent_rad)
+        # Horizontal room the vertical arcs at both ends of a slope need.
+        self.arc_room = 2.0 * vehicle.min_vertical_radius_m * math.tan(
+            0.5 * max(vehicle.max_climb_rad, vehicle.max_descent_rad)
+        )
+        self.conflict_counts: dict[int, int] = {}
+        self.refusals: list[Decision] = []
+        self._edge_cache: dict[tuple[Point3, Point3], SegmentConflict | None] = {}
+
+    # -- geometry helpers --------------------------------------------------------------------
+    def _resolve(self, target: Point3 | None, z: float) -> Point3:
+        if target is not None:
+            return target
+        if self.goal.column:
+            return (self.goal.x, self.goal.y, z)
+        return (self.goal.x, self.goal.y, self.goal.z)
+
+    def _edge(self, p: Point3, target: Point3) -> list[Point3] | None:
+        """Points (after p) of the edge p -> target; None when it is too short to change height.
+
+        The edge flies level at the highest of both ends and the cruise altitude. Below cruise
+        altitude (a fixed-wing take-off) it climbs at once; otherwise it climbs just before a
+        higher target (a fly-over point) and descends just before a lower one. Where that does
+        not fit, a single straight slope within the limits is tried.
+        """
+        dx, dy = target[0] - p[0], target[1] - p[1]
+        dh = math.hypot(dx, dy)
+        level = max(p[2], target[2], self.s.cruise_altitude_m)
+        rise, drop = level - p[2], level - target[2]
+        # Each change of height gets a run long enough for its slope and its two vertical arcs.
+        run_up = rise / self.climb_slope + self.arc_room if rise > 1e-6 else 0.0
+        run_down = drop / self.descent_slope + self.arc_room if drop > 1e-6 else 0.0
+        need = run_up + run_down
+        if need <= dh and dh > 1e-9:
+            ux, uy = dx / dh, dy / dh
+            points: list[Point3] = []
+            if run_up > 0:
+                if p[2] < self.s.cruise_altitude_m - 1e-6:
+                    points.append((p[0] + ux * run_up, p[1] + uy * run_up, level))
+                else:
+                    at = dh - run_up
+                    points.append((p[0] + ux * at, p[1] + uy * at, p[2]))
+            if run_down > 0:
+                at = dh - run_down
+                points.append((p[0] + ux * at, p[1] + uy * at, level))
+            points.append(target)
+            return points
+        dz = target[2] - p[2]
+        if abs(dz) < 1e-6:
+            return [target]
+        slope = self.climb_slope if dz > 0 else self.descent_slope
+        if abs(dz) / slope + self.arc_room <= dh:
+            return [target]
+        return None
+    def _energy(self, points: Sequence[Point3]) -> float:
+        total = 0.0
+        for (x0, y0, z0), (x1, y1, z1) in itertools.pairwise(points):
+            total += float(segment_energy_wh(math.hypot(x1 - x0, y1 - y0), z1 - z0,
+                                             self.s.vehicle, self.s.payload_kg))
+        return total
+
+    def _first_conflict(self, points: Sequence[Point3]) -> tuple[SegmentConflict, float] | None:
+        """The first grown envelope the polyline enters, with the altitude where it enters
+        (exempt envelopes are checked against their exact zones instead)."""
+        for p0, p1 in itertools.pairwise(points):
+            key = (p0, p1)
+            if key not in self._edge_cache:
+                self._edge_cache[key] = self._segment_conflict(p0, p1)
+            hit = self._edge_cache[key]
+            if hit is not None:
+                return hit, p0[2] + hit.entry_t * (p1[2] - p0[2])
+        return None
+
+    def _segment_conflict(self, p0: Point3, p1: Point3) -> SegmentConflict | None:
+        """First conflict of one straight segment. An envelope whose grown ellipse holds an end
+        of the segment (a waypoint made for a neighbour can sit in this one's margin) is held
+        to the smaller hard margin instead: leaving or reaching its margin is allowed, coming
+        closer than the hard margin is not."""
+        hits = self.layer.segment_conflicts(p0, p1, self.s.grow_m, self.s.top_margin_m,
+                                            skip=self.exempt)
+        for hit in hits:
+            if hit.entry_t > 1e-9 and hit.exit_t < 1.0 - 1e-9:
+                return hit
+            if self.layer.segment_conflicts(p0, p1, self.s.hard_grow_m, self.s.top_margin_m,
+                                            only=(hit.envelope,)):
+                return hit
+        return None
+
+    def _exact_conflict(self, points: Sequence[Point3]) -> bool:
+        """Whether the polyline comes within the exact safety zone of an exempt envelope (one
+        that the start or goal lies inside, where tangents cannot be drawn)."""
+        if not self.exempt:
+            return False
+        samples = _densify(points, 1.0)
+        return self.layer.exact_samples_conflict(samples, self.exempt, self.s.hard_grow_m
+                                                 ) is not None
+
+    def _count_conflicts(self, points: Sequence[Point3]) -> tuple[int, set[int]]:
+        seen: set[int] = set()
+        for p0, p1 in itertools.pairwise(points):
+            for hit in self.layer.segment_conflicts(p0, p1, self.s.grow_m, self.s.top_margin_m,
+                                                    skip=self.exempt):
+                seen.add(hit.envelope)
+        return len(seen), seen
+
+    def _point_is_free(self, point: Point3) -> bool:
+        return not self.layer.containing(point, self.s.hard_grow_m, self.s.top_margin_m)
+
+    def _heuristic(self, position: Point3, pending: tuple[Point3 | None, ...]) -> float:
+        points = [position]
+        z = position[2]
+        for target in pending:
+            resolved = self._resolve(target, z)
+            points.append(resolved)
+            z = resolved[2]
+        return self._energy(points) + self._landing_energy(z)
+
+    def _landing_energy(self, z: float) -> float:
+        if not self.goal.column:
+            return 0.0
+        return float(segment_energy_wh(0.0, self.goal.z - z, self.s.vehicle, self.s.payload_kg))
+
+    # -- candidates (paper 4.2.3) ------------------------------------------------------------
+    def _ellipse(self, envelope: int, grow: float) -> Ellipse:
+        layer = self.layer
+        return Ellipse(float(layer.cx[envelope]), float(layer.cy[envelope]),
+                       float(layer.a[envelope]) + grow, float(layer.b[envelope]) + grow,
+                       float(layer.cos[envelope]), float(layer.sin[envelope]))
+
+    def _grow_outside(self, envelope: int, *points: Point3) -> float | None:
+        """The search margin for this envelope, shrunk (down to the hard margin) until every
+        point given lies outside the grown ellipse; None when even the hard margin holds one."""
+        grow, hard = self.s.grow_m + TANGENT_CLEARANCE_M, self.s.hard_grow_m
+        def outside(g: float) -> bool:
+            e = self._ellipse(envelope, g)
+            return not any(e.contains(q[0], q[1]) for q in points)
+        if outside(grow):
+            return grow
+        if not outside(hard):
+            return None
+        lo, hi = hard, grow
+        for _ in range(12):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if outside(mid) else (lo, mid)
+        return lo
+
+    def _candidates(self, state: _State, target: Point3, envelope: int, cruise_z: float
+                    ) -> list[_State]:
+        """Fly-around points on both sides at the height where the conflict happens, and the
+        fly-over pair, ordered for the paper's strategy by rules 1-4 and Algorithm 3."""
+        building = self.building_ids[int(self.layer.owner[envelope])]
+        p = state.position
+        grow = self._grow_outside(envelope, p, target)
+        if grow is None:
+            return []
+        ellipse = self._ellipse(envelope, grow)
+        around: list[tuple[tuple, _State]] = []
+        for side in (1, -1):
+            corners = fly_around_points(ellipse, (p[0], p[1]), (target[0], target[1]), side)
+            if corners is None:
+                continue
+            points = tuple((x, y, cruise_z) for x, y in corners)
+            if not all(self._point_is_free(q) for q in points):
+                continue
+            child = self._push_targets(state, points, Decision(
+                "fly_around", building,
+                f"{'left' if side > 0 else 'right'} of the envelope at {cruise_z:.1f} m"))
+            key = self._paper_key(state, points, target) if self.s.strategy == "paper" else ()
+            around.append((key, child))
+        around.sort(key=lambda item: item[0])
+        over = self._fly_over(state, target, envelope, cruise_z, building)
+        children = [child for _, child in around]
+        if over is not None and self.s.strategy == "paper" and around:
+            if self._paper_prefers_over(state, around[0][1], over, target):
+                children.insert(0, over)
+            else:
+                children.insert(1, over)
+        elif over is not None:
+            children.append(over)
+        for child in children:
+            child.last_avoided = envelope
+        return children
+
+    def _push_targets(self, state: _State, points: tuple[Point3, ...], decision: Decision
+                      ) -> _State:
+        # The new state replaces `state` in the chain: same position, reached by the same edge.
+        return _State(state.position, points + state.pending, state.g, state.parent, state.via,
+                      (*state.decisions, decision), state.last_avoided)
+
+    def _fly_over(self, state: _State, target: Point3, envelope: int, cruise_z: float,
+                  building: str) -> _State | None:
+        if not self.s.allow_fly_over:
+            return None
+        p = state.position
+        top = float(self.layer.top[envelope])
+        z_over = max(top + self.s.top_margin_m, p[2], self.s.cruise_altitude_m)
+        if z_over >= self.s.max_altitude_m:
+            self.refusals.append(Decision(
+                "fly_over_refused", building,
+                f"would need {z_over:.1f} m, at or above the ceiling "
+                f"{self.s.max_altitude_m:.1f} m"))
+            return None
+        grow = self._grow_outside(envelope, p, target)
+        if grow is None:
+            return None
+        crossing = line_crossing(self._ellipse(envelope, grow), (p[0], p[1]),
+                                 (target[0], target[1]))
+        if crossing is None or crossing[0] <= 0.0 or crossing[1] >= 1.0:
+            return None
+        t_in, t_out = crossing
+        dx, dy = target[0] - p[0], target[1] - p[1]
+        entry = (p[0] + dx * t_in, p[1] + dy * t_in, z_over)
+        leave = (p[0] + dx * t_out, p[1] + dy * t_out, z_over)
+        return self._push_targets(state, (entry, leave), Decision(
+            "fly_over", building, f"over the roof at {z_over:.1f} m"))
+
+    def _paper_key(self, state: _State, points: tuple[Point3, ...], target: Point3) -> tuple:
+        """Rules 1-4: fewest conflicts on the origin tangent, avoid the last obstacle avoided,
+        fewest conflicts on the end tangent, shortest."""
+        first_leg = [state.position, points[0]]
+        rest = [*points, target]
+        origin_count, origin_hits = self._count_conflicts(first_leg)
+        end_count, _ = self._count_conflicts(rest)
+        hits_last = state.last_avoided is not None and state.last_avoided in origin_hits
+        length = sum(math.dist(a, b) for a, b in itertools.pairwise([state.position, *rest]))
+        return (origin_count, hits_last, end_count, length)
+
+    def _paper_prefers_over(self, state: _State, around: _State, over: _State,
+                            target: Point3) -> bool:
+        """Algorithm 3 (with the ceiling reading of NOTES.md already applied when making P, Q)."""
+        p = state.position
+        if p[2] > self.s.cruise_altitude_m + 1e-6:
+            return False
+        around_points = [p, *around.pending[: len(around.pending) - len(state.pending)], target]
+        over_points = [p, *over.pending[:2], target]
+        around_energy = self._energy(around_points)
+        over_energy = self._energy(over_points)
+        _, after_over = self._count_conflicts(over_points[-2:])
+        if any(self.layer.top[e] > self.s.cruise_altitude_m for e in after_over):
+            return over_energy < around_energy
+        around_count, _ = self._count_conflicts(around_points)
+        over_count, _ = self._count_conflicts(over_points)
+        if around_count == over_count:
+            return over_energy < around_energy
+        return around_count > over_count
+
+    # -- the search --------------------------------------------------------------------------
+    def _key(self, state: _State) -> tuple:
+        def r(p: Point3 | None) -> tuple | None:
+            return None if p is None else (round(p[0], 2), round(p[1], 2), round(p[2], 2))
+        # Only the next target: states that differ deeper in their stacks are, in practice,
+        # the same detour reached twice, and keeping both makes the search exponential.
+        return (r(state.position), r(state.pending[0]) if state.pending else None)
+
+    def _expand(self, state: _State) -> list[_State]:
+        target = self._resolve(state.pending[0], state.position[2])
+        points = self._edge(state.position, target)
+        if points is None:
+            return []
+        polyline = [state.position, *points]
+        found = self._first_conflict(polyline)
+        at_cruise = state.position[2] >= self.s.cruise_altitude_m - 1e-6
+        if found is None:
+            if self._exact_conflict(polyline):
+                return []
+            energy = self._energy(polyline)
+            child = _State(target, state.pending[1:], state.g + energy, state,
+                           tuple(points), (), state.last_avoided)
+            return [child]
+        conflict, entry_z = found
+        envelope = conflict.envelope
+        self.conflict_counts[envelope] = self.conflict_counts.get(envelope, 0) + 1
+        if len(state.pending) >= MAX_PENDING:
+            return []
+        # Fly around at the current flight height (paper 4.2.3); only while still climbing
+        # out below cruise altitude is that the height where the conflict happens.
+        return self._candidates(state, target, envelope,
+                                state.position[2] if at_cruise else entry_z)
+
+    def run(self) -> SearchResult | SearchFailure:
+        root = _State(self.start, (None,), 0.0)
+        counter = itertools.count()
+        closed: set[tuple] = set()
+        frontier: list[tuple[float, int, _State]] = []
+        stack: list[_State] = []
+        best_first = self.s.strategy != "paper"
+
+        def push(state: _State) -> None:
+            if best_first:
+                state.f = state.g + HEURISTIC_WEIGHT * self._heuristic(state.position,
+                                                                       state.pending)
+                heapq.heappush(frontier, (state.f, next(counter), state))
+            else:
+                stack.append(state)
+
+        push(root)
+        expansions = 0
+        while frontier or stack:
+            if time.perf_counter() > self.s.deadline:
+                return SearchFailure(FailureReason.BUDGET_EXHAUSTED,
+                                     "the planning time budget ran out", self._most_blocking())
+            state = heapq.heappop(frontier)[2] if best_first else stack.pop()
+            if not state.pending:
+                return self._result(state)
+            key = self._key(state)
+            if key in closed:
+                continue
+            closed.add(key)
+            expansions += 1
+            if expansions > self.s.max_expansions:
+                break
+            children = self._expand(state)
+            for child in (children if best_first else reversed(children)):
+                if self._key(child) not in closed:
+                    push(child)
+        blocking = self._most_blocking()
+        name = self.building_ids[int(self.layer.owner[blocking])] if blocking is not None else None
+        return SearchFailure(
+            FailureReason.BLOCKED,
+            "no way around or over the buildings below the ceiling"
+            + (f" (blocked most by building {name!r})" if name else ""),
+            blocking,
+            tuple(self.refusals[:10]),
+        )
+
+    def _most_blocking(self) -> int | None:
+        if not self.conflict_counts:
+            return None
+        return max(self.conflict_counts, key=lambda e: self.conflict_counts[e])
+
+    def _result(self, state: _State) -> SearchResult:
+        chain: list[_State] = []
+        node: _State | None = state
+        while node is not None:
+            chain.append(node)
+            node = node.parent
+        chain.reverse()
+        points: list[Point3] = [self.start]
+        decisions: list[Decision] = []
+        for node in chain[1:]:
+            points.extend(node.via)
+        for node in chain:
+            decisions.extend(node.decisions)
+        return SearchResult(tuple(points), tuple(decisions),
+                            state.g + self._landing_energy(state.position[2]))
+
+
+def _densify(points: Sequence[Point3], step_m: float) -> np.ndarray:
+    """Points along the polyline at most `step_m` apart (both ends included)."""
+    chunks = []
+    for p0, p1 in itertools.pairwise(points):
+        n = max(1, math.ceil(math.dist(p0, p1) / step_m))
+        t = np.linspace(0.0, 1.0, n + 1)[:-1, None]
+        chunks.append(np.asarray(p0) + t * (np.asarray(p1) - np.asarray(p0)))
+    chunks.append(np.asarray([points[-1]]))
+    return np.vstack(chunks)

@@ -1,0 +1,355 @@
+"""The planner's view of a city: envelopes around buildings, indexed for fast conflict queries.
+
+An `ObstacleIndex` is built once per set of buildings and reused for many legs (and threads).
+For each safety distance it lazily builds an `EnvelopeLayer`: every building's elliptic-cylinder
+envelope (enclosing the footprint grown by r, up to `h + r`), held as numpy arrays for a
+vectorised narrow phase behind a shapely STRtree broad phase, so a query costs in proportion to
+the buildings near it, not to the size of the city.
+
+Long or bent footprints are badly served by one ellipse (an L-shaped block's ellipse swallows the
+street beside it), so a footprint whose ellipse is much larger than its grown outline is split
+into parts, each with its own envelope. Every part's envelope still encloses that part grown by
+r, and the parts cover the footprint, so the union of envelopes encloses the grown footprint.
+
+Envelopes are the planner's approximation only: safety is judged by `core.verify` against the
+real prisms.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+from shapely.geometry import MultiPolygon, Polygon
+from shapely.geometry.base import BaseGeometry
+
+from core.envelope import Envelope, fit_envelope
+from core.model import Building, FloatArray
+from core.verify import PrismSet
+
+SPLIT_AREA_RATIO = 1.8
+"""An envelope whose ellipse area exceeds this multiple of its grown outline's area is split."""
+SPLIT_MIN_SIZE_M = 30.0
+"""Footprints whose envelope is shorter than this (major diameter) are never split."""
+SPLIT_MAX_DEPTH = 3
+
+
+@dataclass(frozen=True)
+class SegmentConflict:
+    """The first envelope a straight segment enters: its index in the layer and where (0-1)."""
+
+    envelope: int
+    entry_t: float
+    exit_t: float
+
+
+def _split_footprint(footprint: Polygon, envelope: Envelope) -> list[Polygon]:
+    """Cut a footprint in two across its envelope's major axis, through the centre."""
+    cx, cy = envelope.center_x_m, envelope.center_y_m
+    ux, uy = math.cos(envelope.angle_rad), math.sin(envelope.angle_rad)
+    big = 4.0 * envelope.semi_major_m + 10.0
+    halves: list[Polygon] = []
+    for sign in (1.0, -1.0):
+        # A half-plane box on one side of the line through the centre perpendicular to u.
+        corners = [
+            (cx - uy * big, cy + ux * big),
+            (cx + uy * big, cy - ux * big),
+            (cx + uy * big + sign * ux * big, cy - ux * big + sign * uy * big),
+            (cx - uy * big + sign * ux * big, cy + ux * big + sign * uy * big),
+        ]
+        part = footprint.intersection(Polygon(corners))
+        halves.extend(_polygons(part))
+    return halves
+
+
+def _polygons(geometry: BaseGeometry) -> list[Polygon]:
+    if isinstance(geometry, Polygon):
+        return [geometry] if not geometry.is_empty and geometry.area > 1e-6 else []
+    if hasattr(geometry, "geoms"):
+        return [p for g in geometry.geoms for p in _polygons(g)]
+    return []
+
+
+def _envelopes_for(building: Building, safety_distance_m: float) -> list[tuple[Envelope, Polygon]]:
+    """Envelopes (with the part of the footprint each encloses) for one building."""
+    result: list[tuple[Envelope, Polygon]] = []
+    pending = [(part, 0) for part in _polygons(building.footprint)]
+    while pending:
+        part, depth = pending.pop()
+        piece = Building(part, building.height_m, building.id)
+        envelope = fit_envelope(piece, safety_distance_m)
+        ellipse_area = math.pi * envelope.semi_major_m * envelope.semi_minor_m
+        grown_area = part.convex_hull.buffer(safety_distance_m).area
+        wants_split = (
+            depth < SPLIT_MAX_DEPTH
+            and 2.0 * envelope.semi_major_m > SPLIT_MIN_SIZE_M
+            and ellipse_area > SPLIT_AREA_RATIO * grown_area
+        )
+        halves = _split_footprint(part, envelope) if wants_split else []
+        if len(halves) >= 2:
+            pending.extend((half, depth + 1) for half in halves)
+        else:
+            result.append((envelope, part))
+    return result
+
+
+class EnvelopeLayer:
+    """All envelopes of a city for one safety distance, as arrays plus a spatial index.
+
+    Queries take `grow_m`: the ellipses are tested with both semi-axes grown by that margin
+    (the planner's search margin), and the tops raised by `grow_top_m`.
+    """
+
+    def __init__(self, buildings: Sequence[Building], safety_distance_m: float) -> None:
+        self.safety_distance_m = safety_distance_m
+        envelopes: list[Envelope] = []
+        parts: list[Polygon] = []
+        owners: list[int] = []
+        for index, building in enumerate(buildings):
+            for envelope, part in _envelopes_for(building, safety_distance_m):
+                envelopes.append(envelope)
+                parts.append(part)
+                owners.append(index)
+        self.envelopes: tuple[Envelope, ...] = tuple(envelopes)
+        self.parts: tuple[Polygon, ...] = tuple(parts)
+        self.owner = np.asarray(owners, dtype=np.int64)
+        self.cx = np.array([e.center_x_m for e in envelopes], dtype=float)
+        self.cy = np.array([e.center_y_m for e in envelopes], dtype=float)
+        self.a = np.array([e.semi_major_m for e in envelopes], dtype=float)
+        self.b = np.array([e.semi_minor_m for e in envelopes], dtype=float)
+        self.cos = np.cos([e.angle_rad for e in envelopes]) if envelopes else np.zeros(0)
+        self.sin = np.sin([e.angle_rad for e in envelopes]) if envelopes else np.zeros(0)
+        self.top = np.array([e.top_m for e in envelopes], dtype=float)
+        self.roof = np.array([e.roof_m for e in envelopes], dtype=float)
+        # Broad phase: the ellipses' bounding circles' boxes, queried with a distance.
+        boxes = [
+            shapely.box(e.center_x_m - e.semi_major_m, e.center_y_m - e.semi_major_m,
+                        e.center_x_m + e.semi_major_m, e.center_y_m + e.semi_major_m)
+            for e in envelopes
+        ]
+        self._tree = shapely.STRtree(boxes)
+        self._exact: dict[int, Polygon | MultiPolygon] = {}
+        self._exact_lock = threading.Lock()
+
+    def __len__(self) -> int:
+        return len(self.envelopes)
+
+    # -- broad phase -------------------------------------------------------------------------
+    def near_segment(self, p0: Sequence[float], p1: Sequence[float], grow_m: float) -> np.ndarray:
+        """Indices of envelopes whose bounding box comes within `grow_m` of the segment (xy)."""
+        if len(self.envelopes) == 0:
+            return np.zeros(0, dtype=np.int64)
+        if abs(p0[0] - p1[0]) < 1e-12 and abs(p0[1] - p1[1]) < 1e-12:
+            geometry: BaseGeometry = shapely.Point(p0[0], p0[1])
+        else:
+            geometry = shapely.LineString([(p0[0], p0[1]), (p1[0], p1[1])])
+        found = self._tree.query(geometry, predicate="dwithin", distance=grow_m + 1e-6)
+        return np.asarray(found, dtype=np.int64)
+
+    def near_points(self, xy: FloatArray, grow_m: float) -> np.ndarray:
+        """Indices of envelopes near any of the points (an (N, 2) array)."""
+        if len(self.envelopes) == 0 or len(xy) == 0:
+            return np.zeros(0, dtype=np.int64)
+        lo = xy.min(axis=0)
+        hi = xy.max(axis=0)
+        found = self._tree.query(shapely.box(lo[0], lo[1], hi[0], hi[1]), predicate="dwithin",
+                                 distance=grow_m + 1e-6)
+        return np.asarray(found, dtype=np.int64)
+
+    # -- narrow phase ------------------------------------------------------------------------
+    def _local(self, idx: np.ndarray, x: FloatArray, y: FloatArray, grow_m: float
+               ) -> tuple[FloatArray, FloatArray]:
+        """Coordinates of points in each envelope's unit-circle frame: shape (len(idx), N)."""
+        dx = x[None, :] - self.cx[idx, None]
+        dy = y[None, :] - self.cy[idx, None]
+        c = self.cos[idx, None]
+        s = self.sin[idx, None]
+        u = (dx * c + dy * s) / (self.a[idx, None] + grow_m)
+        v = (-dx * s + dy * c) / (self.b[idx, None] + grow_m)
+        return u, v
+
+    def first_segment_conflict(
+        self,
+        p0: Sequence[float],
+        p1: Sequence[float],
+        grow_m: float,
+        grow_top_m: float,
+        skip: Iterable[int] = (),
+    ) -> SegmentConflict | None:
+        """The first envelope (grown by `grow_m`, tops raised by `grow_top_m`) the straight 3D
+        segment p0 -> p1 enters, or None. Envelopes in `skip` are ignored."""
+        conflicts = self.segment_conflicts(p0, p1, grow_m, grow_top_m, skip)
+        return conflicts[0] if conflicts else None
+
+    def segment_conflicts(
+        self,
+        p0: Sequence[float],
+        p1: Sequence[float],
+        grow_m: float,
+        grow_top_m: float,
+        skip: Iterable[int] = (),
+        only: Sequence[int] | None = None,
+    ) -> list[SegmentConflict]:
+        """Every envelope the segment enters, ordered by where it enters (among `only`, when
+        given)."""
+        idx = (np.asarray(only, dtype=np.int64) if only is not None
+               else self.near_segment(p0, p1, grow_m))
+        skipped = set(skip)
+        if skipped:
+            idx = np.array([i for i in idx if int(i) not in skipped], dtype=np.int64)
+        if len(idx) == 0:
+            return []
+        x = np.array([p0[0], p1[0]], dtype=float)
+        y = np.array([p0[1], p1[1]], dtype=float)
+        u, v = self._local(idx, x, y, grow_m)
+        du = u[:, 1] - u[:, 0]
+        dv = v[:, 1] - v[:, 0]
+        qa = du * du + dv * dv
+        qb = 2.0 * (u[:, 0] * du + v[:, 0] * dv)
+        qc = u[:, 0] ** 2 + v[:, 0] ** 2 - 1.0
+        with np.errstate(divide="ignore", invalid="ignore"):
+            disc = qb * qb - 4.0 * qa * qc
+            root = np.sqrt(np.maximum(disc, 0.0))
+            moving = qa > 1e-18
+            t_in = np.where(moving, (-qb - root) / (2.0 * qa), np.where(qc < 0, -np.inf, np.inf))
+            t_out = np.where(moving, (-qb + root) / (2.0 * qa), np.where(qc < 0, np.inf, -np.inf))
+            t_in = np.where(moving & (disc <= 0), np.inf, t_in)
+            t_out = np.where(moving & (disc <= 0), -np.inf, t_out)
+        # Height: the segment is below the raised top for t in (-inf, tz) or (tz, inf).
+        z0, z1 = float(p0[2]), float(p1[2])
+        top = self.top[idx] + grow_top_m
+        dz = z1 - z0
+        with np.errstate(divide="ignore", invalid="ignore"):
+            tz = np.where(abs(dz) > 1e-12, (top - z0) / dz, np.nan)
+        below_lo = np.where(abs(dz) > 1e-12, np.where(dz > 0, -np.inf, tz),
+                            np.where(z0 < top, -np.inf, np.inf))
+        below_hi = np.where(abs(dz) > 1e-12, np.where(dz > 0, tz, np.inf),
+                            np.where(z0 < top, np.inf, -np.inf))
+        lo = np.maximum.reduce([t_in, below_lo, np.zeros_like(t_in)])
+        hi = np.minimum.reduce([t_out, below_hi, np.ones_like(t_out)])
+        hit = lo < hi
+        order = np.argsort(lo[hit], kind="stable")
+        hits = idx[hit][order]
+        return [
+            SegmentConflict(int(i), float(a), float(b))
+            for i, a, b in zip(hits, lo[hit][order], hi[hit][order], strict=True)
+        ]
+
+    def first_point_conflict(
+        self, samples: FloatArray, grow_m: float, grow_top_m: float, skip: Iterable[int] = ()
+    ) -> tuple[int, int] | None:
+        """(sample index, envelope) of the first sample inside a grown envelope, or None.
+
+        The broad phase pairs each sample with the envelopes whose box is near it, so the
+        narrow phase only evaluates (sample, envelope) pairs that can conflict."""
+        if len(self.envelopes) == 0 or len(samples) == 0:
+            return None
+        points = shapely.points(samples[:, 0], samples[:, 1])
+        sample_idx, env_idx = self._tree.query(points, predicate="dwithin",
+                                               distance=grow_m + 1e-6)
+        if len(sample_idx) == 0:
+            return None
+        skipped = set(skip)
+        if skipped:
+            keep = np.array([int(e) not in skipped for e in env_idx], dtype=bool)
+            sample_idx, env_idx = sample_idx[keep], env_idx[keep]
+        dx = samples[sample_idx, 0] - self.cx[env_idx]
+        dy = samples[sample_idx, 1] - self.cy[env_idx]
+        c, s_ = self.cos[env_idx], self.sin[env_idx]
+        u = (dx * c + dy * s_) / (self.a[env_idx] + grow_m)
+        v = (-dx * s_ + dy * c) / (self.b[env_idx] + grow_m)
+        inside = (u * u + v * v < 1.0) & (samples[sample_idx, 2] < self.top[env_idx] + grow_top_m)
+        if not inside.any():
+            return None
+        hits = np.flatnonzero(inside)
+        first = hits[np.argmin(sample_idx[hits])]
+        return int(sample_idx[first]), int(env_idx[first])
+
+    def containing(self, point: Sequence[float], grow_m: float, grow_top_m: float) -> list[int]:
+        """Envelopes (grown) that contain the 3D point."""
+        samples = np.asarray([point[:3]], dtype=float)
+        idx = self.near_points(samples[:, :2], grow_m)
+        if len(idx) == 0:
+            return []
+        u, v = self._local(idx, samples[:, 0], samples[:, 1], grow_m)
+        inside = (u[:, 0] ** 2 + v[:, 0] ** 2 < 1.0) & (samples[0, 2] < self.top[idx] + grow_top_m)
+        return [int(i) for i in idx[inside]]
+
+    # -- exact zones for envelopes the planner has to start or end inside ---------------------
+    def exact_zone(self, envelope: int) -> Polygon | MultiPolygon:
+        """The part's footprint grown by r: the exact keep-out outline below the top."""
+        with self._exact_lock:
+            zone = self._exact.get(envelope)
+            if zone is None:
+                zone = self.parts[envelope].buffer(self.safety_distance_m, quad_segs=16)
+                shapely.prepare(zone)
+                self._exact[envelope] = zone
+            return zone
+
+    def exact_samples_conflict(
+        self, samples: FloatArray, envelopes: Iterable[int], grow_m: float
+    ) -> tuple[int, int] | None:
+        """First sample inside the exact zone (grown by `grow_m`) of one of `envelopes`."""
+        best: tuple[int, int] | None = None
+        for envelope in envelopes:
+            zone = self.exact_zone(envelope)
+            if grow_m > 0:
+                zone = zone.buffer(grow_m, quad_segs=4)
+            below = samples[:, 2] < self.top[envelope] + grow_m
+            if not below.any():
+                continue
+            inside = shapely.contains_xy(zone, samples[:, 0], samples[:, 1]) & below
+            hits = np.flatnonzero(inside)
+            if len(hits) and (best is None or hits[0] < best[0]):
+                best = (int(hits[0]), envelope)
+        return best
+
+
+class ObstacleIndex:
+    """A city's buildings, ready for planning: built once, shared by many legs and threads."""
+
+    def __init__(self, buildings: Sequence[Building]) -> None:
+        self.buildings: tuple[Building, ...] = tuple(buildings)
+        self._layers: dict[float, EnvelopeLayer] = {}
+        self._lock = threading.Lock()
+        self._prisms: PrismSet | None = None
+        self._footprints = [b.footprint for b in self.buildings]
+        self._footprint_tree = shapely.STRtree(self._footprints)
+        self._heights = np.array([b.height_m for b in self.buildings], dtype=float)
+
+    def layer(self, safety_distance_m: float) -> EnvelopeLayer:
+        """The envelope layer for a safety distance, built on first use and then cached."""
+        key = round(float(safety_distance_m), 6)
+        with self._lock:
+            layer = self._layers.get(key)
+            if layer is None:
+                layer = EnvelopeLayer(self.buildings, key)
+                self._layers[key] = layer
+            return layer
+
+    @property
+    def prisms(self) -> PrismSet:
+        """The real buildings as prisms, for the independent verifier."""
+        with self._lock:
+            if self._prisms is None:
+                self._prisms = PrismSet(self.buildings)
+            return self._prisms
+
+    def clearance(self, point: Sequence[float], search_m: float) -> tuple[float, int | None]:
+        """Exact distance (m) from a 3D point to the nearest prism, capped at `search_m`, and
+        that building's index. Used to refuse starts and goals inside a safety zone."""
+        x, y, z = float(point[0]), float(point[1]), float(point[2])
+        probe = shapely.Point(x, y)
+        found = self._footprint_tree.query(probe, predicate="dwithin", distance=search_m)
+        best, nearest = search_m, None
+        for i in found:
+            dh = float(shapely.distance(probe, self._footprints[int(i)]))
+            dv = max(0.0, z - float(self._heights[int(i)]))
+            d = math.hypot(dh, dv)
+            if d < best:
+                best, nearest = d, int(i)
+        return best, nearest

@@ -1,0 +1,39 @@
+"""Multi-stop delivery routing with charging stations (issue 3; seed paper eq. 1, 4.2.1).
+
+Two layers: a sequencing engine that knows only nodes, demands and arc energies (engine.py,
+data in problem.py, out in solution.py), and the drone layer (plan.py) that sequences on
+estimates, flies every leg with the 3D leg planner and repairs until the battery holds.
+"""
+
+from core.routing.engine import DEFAULT_METHOD, METHODS, solve
+from core.routing.plan import plan_deliveries
+from core.routing.problem import RoutingProblem
+from core.routing.solution import EngineSolution, UnservedNode
+from core.routing.types import (
+    ChargingStation,
+    Customer,
+    DeliveryJob,
+    DeliveryPlan,
+    RoutingOptions,
+    Stop,
+    Trip,
+    Unserved,
+)
+
+__all__ = [
+    "DEFAULT_METHOD",
+    "METHODS",
+    "ChargingStation",
+    "Customer",
+    "DeliveryJob",
+    "DeliveryPlan",
+    "EngineSolution",
+    "RoutingOptions",
+    "RoutingProblem",
+    "Stop",
+    "Trip",
+    "Unserved",
+    "UnservedNode",
+    "plan_deliveries",
+    "solve",
+]

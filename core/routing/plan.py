@@ -1,0 +1,287 @@
+"""The drone layer: sequence on estimates, fly every leg with the 3D leg planner, repair.
+
+1. The engine (engine.py) sequences the job on the estimate of estimate.py.
+2. Every leg of every route is planned by the leg planner, once per (endpoints, payload).
+3. A real leg replaces its estimate in the engine's problem: eq. 2 is linear in mass, so one
+   real leg gives its energy at any payload. Stations are then re-inserted optimally on each
+   route's fixed customer order (which inserts or moves stations, or splits a route), and the
+   new legs are planned, until every leg of every route is real and the battery limit holds
+   at every stop. Each round plans at least one new leg or drops a customer, so it ends.
+4. Customers whose legs cannot be planned (inside a building's safety zone, blocked) or that
+   no route reaches are reported with a reason, and the rest is planned.
+The leg planner is injectable (default: core.leg_planner.plan_leg) so that this layer never
+needs to know what a building is, and tests can fly fake legs.
+"""
+
+from __future__ import annotations
+
+import itertools
+import time
+from collections.abc import Callable
+
+import numpy as np
+
+from core.leg_planner import plan_leg
+from core.model import (
+    FailureReason,
+    LegFailure,
+    LegResult,
+    PlanningParams,
+    PlanningTimeoutError,
+    Vehicle,
+)
+from core.obstacles import ObstacleIndex
+from core.routing.charging import insert_stations
+from core.routing.engine import solve, split_feasible
+from core.routing.estimate import estimate_matrices
+from core.routing.problem import RoutingProblem
+from core.routing.solution import Route
+from core.routing.types import (
+    IN_SAFETY_ZONE,
+    NO_LEG,
+    UNREACHABLE,
+    DeliveryJob,
+    DeliveryPlan,
+    RoutingOptions,
+    Stop,
+    Trip,
+    Unserved,
+)
+
+Point3 = tuple[float, float, float]
+LegPlanner = Callable[[Point3, Point3, ObstacleIndex, Vehicle, PlanningParams, float],
+                      LegResult | LegFailure]
+
+_SEQUENCING_SHARE = 0.4
+_SEQUENCING_BASE_S = 0.5
+_SEQUENCING_PER_CUSTOMER_S = 0.02
+"""Sequencing gets 0.5 s + 20 ms per customer, at most 40 % of the budget: enough for the
+engine to converge on service-sized jobs, while real legs, which cost far more, get the rest."""
+
+_BLOCKED_FACTOR = 1e3
+"""An arc whose leg cannot be flown costs this many battery limits: never feasible."""
+
+_ZONE_REASONS = (FailureReason.START_IN_SAFETY_ZONE, FailureReason.GOAL_IN_SAFETY_ZONE)
+
+
+def plan_deliveries(
+    job: DeliveryJob,
+    obstacles: ObstacleIndex,
+    vehicle: Vehicle,
+    params: PlanningParams,
+    options: RoutingOptions,
+    leg_planner: LegPlanner | None = None,
+) -> DeliveryPlan:
+    """Verified trips serving every customer that can be served, and the others with reasons.
+
+    `obstacles` is the city's ObstacleIndex, built once and passed to the leg planner.
+    Raises PlanningTimeoutError when `options.time_budget_s` runs out before a verified plan
+    exists, and ValueError when the reserve leaves no usable battery.
+    """
+    limit = vehicle.battery_wh - options.reserve_wh
+    if limit <= 0:
+        raise ValueError("reserve_wh leaves no usable battery")
+    planner = plan_leg if leg_planner is None else leg_planner
+    return _Planner(job, obstacles, vehicle, params, options, planner, limit).run()
+
+
+class _Planner:
+    def __init__(self, job: DeliveryJob, obstacles: ObstacleIndex, vehicle: Vehicle,
+                 params: PlanningParams, options: RoutingOptions, leg_planner: LegPlanner,
+                 limit: float) -> None:
+        self.job, self.obstacles, self.vehicle, self.params = job, obstacles, vehicle, params
+        self.options, self.leg_planner, self.limit = options, leg_planner, limit
+        self.deadline = time.monotonic() + options.time_budget_s
+        self.num_customers = len(job.customers)
+        self.xy = np.array(
+            [(job.depot_x_m, job.depot_y_m), *((c.x_m, c.y_m) for c in job.customers),
+             *((s.x_m, s.y_m) for s in job.stations)], dtype=float).reshape(-1, 2)
+        self.fixed, self.per_kg = estimate_matrices(self.xy, vehicle, params)
+        self.legs: dict[tuple[int, int, float], LegResult | LegFailure] = {}
+        self.unserved: dict[int, Unserved] = {}
+
+    # -- the engine's view -------------------------------------------------------------
+    def problem(self) -> RoutingProblem:
+        demand = np.zeros(len(self.xy))
+        demand[1 : 1 + self.num_customers] = [c.payload_kg for c in self.job.customers]
+        return RoutingProblem(
+            num_customers=self.num_customers,
+            cost=self.fixed,
+            energy_fixed_wh=self.fixed,
+            energy_per_kg_wh=self.per_kg,
+            demand=demand,
+            capacity=max(self.vehicle.max_payload_kg, 1e-9),
+            energy_limit_wh=self.limit,
+        )
+
+    def learn(self, i: int, j: int, payload: float, leg: LegResult | LegFailure) -> None:
+        """Put what a planned leg taught into the estimate matrices."""
+        if isinstance(leg, LegResult):
+            per_kg = leg.energy_wh / self.vehicle.mass_kg(payload)
+            self.fixed[i, j] = per_kg * self.vehicle.mass_kg(0.0)
+            self.per_kg[i, j] = per_kg
+            return
+        node = self._zone_node(i, j, leg)
+        if node is not None and 1 <= node <= self.num_customers:
+            self._drop(node, IN_SAFETY_ZONE, f"inside a building's safety zone: {leg.message}")
+        elif node is not None:
+            self.fixed[node, :] = self.fixed[:, node] = _BLOCKED_FACTOR * self.limit
+            self.fixed[node, node] = 0.0
+        else:
+            self.fixed[i, j] = _BLOCKED_FACTOR * self.limit
+            self.per_kg[i, j] = 0.0
+
+    def _zone_node(self, i: int, j: int, leg: LegFailure) -> int | None:
+        if leg.reason == FailureReason.START_IN_SAFETY_ZONE:
+            return i
+        if leg.reason == FailureReason.GOAL_IN_SAFETY_ZONE:
+            return j
+        return None
+
+    def _drop(self, node: int, reason: str, message: str) -> None:
+        customer = self.job.customers[node - 1]
+        self.unserved.setdefault(node, Unserved(customer.id, reason, message))
+
+    # -- legs --------------------------------------------------------------------------
+    def leg(self, i: int, j: int, payload: float) -> LegResult | LegFailure:
+        key = (i, j, round(payload, 9))
+        if key not in self.legs:
+            if time.monotonic() > self.deadline:
+                raise PlanningTimeoutError("time budget ran out while planning legs")
+            start = (float(self.xy[i, 0]), float(self.xy[i, 1]), 0.0)
+            goal = (float(self.xy[j, 0]), float(self.xy[j, 1]), 0.0)
+            carried = min(max(payload, 0.0), self.vehicle.max_payload_kg)
+            leg = self.leg_planner(start, goal, self.obstacles, self.vehicle, self.params,
+                                   carried)
+            self.legs[key] = leg
+            self.learn(i, j, payload, leg)
+        return self.legs[key]
+
+    def fly(self, route: Route) -> bool:
+        """Plan every leg of `route`; True when they all exist and keep the battery limit."""
+        problem = self.problem()
+        payload = float(sum(problem.demand[n] for n in route))
+        used, ok = 0.0, True
+        nodes = (0, *route, 0)
+        for a, b in itertools.pairwise(nodes):
+            leg = self.leg(a, b, payload)
+            if isinstance(leg, LegFailure):
+                return False
+            used += leg.energy_wh
+            ok = ok and used <= self.limit
+            if problem.is_charge_node(b):
+                used = 0.0
+            else:
+                payload = max(payload - float(problem.demand[b]), 0.0)
+        return ok
+
+    # -- the loop ----------------------------------------------------------------------
+    def run(self) -> DeliveryPlan:
+        budget = min(_SEQUENCING_SHARE * self.options.time_budget_s,
+                     _SEQUENCING_BASE_S + _SEQUENCING_PER_CUSTOMER_S * self.num_customers)
+        first = solve(self.problem(), self.options.method, budget, self.options.seed)
+        for item in first.unserved:
+            self._drop(item.node, item.reason, item.message)
+        orders = [seg for route in first.routes for seg in _segments(route, self.num_customers)]
+        while True:
+            routes, settled = self._repair(orders)
+            if settled:
+                return self._plan(routes)
+            orders = [list(_customers(r, self.num_customers)) for r in routes]
+
+    def _repair(self, orders: list[list[int]]) -> tuple[list[Route], bool]:
+        """Re-insert stations on the current knowledge and fly the routes once."""
+        settled = True
+        routes: list[Route] = []
+        for order in orders:
+            order = [c for c in order if c not in self.unserved]
+            if not order:
+                continue
+            problem = self.problem()
+            for piece in split_feasible(problem, order):
+                found = insert_stations(problem, piece)
+                if found is None:
+                    self._unreachable(piece[0])
+                    settled = False
+                    continue
+                for segment in _split_at_depot(found.route):
+                    if not self.fly(segment):
+                        settled = False
+                    routes.append(segment)
+        return routes, settled and not any(
+            c in self.unserved for r in routes for c in _customers(r, self.num_customers))
+
+    def _unreachable(self, node: int) -> None:
+        failed = [leg for (i, j, _), leg in self.legs.items()
+                  if node in (i, j) and isinstance(leg, LegFailure)]
+        if failed:
+            self._drop(node, NO_LEG, f"no leg could be planned: {failed[0].message}")
+        else:
+            self._drop(node, UNREACHABLE, "no route from the depot and back, even via "
+                       f"charging stations, stays within {self.limit:g} Wh on real legs")
+
+    def _plan(self, routes: list[Route]) -> DeliveryPlan:
+        problem = self.problem()
+        trips = [self._trip(problem, r) for r in routes]
+        legs = [leg for trip in trips for leg in trip.legs]
+        return DeliveryPlan(
+            trips=tuple(trips),
+            unserved=tuple(self.unserved[n] for n in sorted(self.unserved)),
+            total_energy_wh=float(sum(leg.energy_wh for leg in legs)),
+            total_distance_m=float(sum(leg.length_m for leg in legs)),
+            total_duration_s=float(sum(leg.duration_s for leg in legs)),
+            charging_stops=sum(s.kind == "station" for t in trips for s in t.stops),
+        )
+
+    def _trip(self, problem: RoutingProblem, route: Route) -> Trip:
+        payload = float(sum(problem.demand[n] for n in _customers(route, self.num_customers)))
+        if payload > self.vehicle.max_payload_kg + 1e-9:
+            raise AssertionError(f"route {route} overloads the vehicle")
+        stops = [self._stop(0, 0.0, 0.0, payload)]
+        legs: list[LegResult] = []
+        clock = used = 0.0
+        nodes = (0, *route, 0)
+        for a, b in itertools.pairwise(nodes):
+            leg = self.legs[(a, b, round(payload, 9))]
+            assert isinstance(leg, LegResult)
+            legs.append(leg)
+            clock += leg.duration_s
+            used += leg.energy_wh
+            if used > self.limit * (1 + 1e-9):
+                raise AssertionError(f"route {route} breaks the battery limit: a bug")
+            stops.append(self._stop(b, clock, used, payload))
+            if problem.is_charge_node(b):
+                used = 0.0
+            else:
+                payload = max(payload - float(problem.demand[b]), 0.0)
+        return Trip(stops=tuple(stops), legs=tuple(legs))
+
+    def _stop(self, node: int, clock: float, used: float, payload: float) -> Stop:
+        if node == 0:
+            kind, ident = "depot", "depot"
+        elif node <= self.num_customers:
+            kind, ident = "customer", self.job.customers[node - 1].id
+        else:
+            kind, ident = "station", self.job.stations[node - 1 - self.num_customers].id
+        return Stop(kind=kind, id=ident, x_m=float(self.xy[node, 0]),
+                    y_m=float(self.xy[node, 1]), arrival_s=clock,
+                    energy_since_charge_wh=used, payload_on_board_kg=payload)
+
+
+def _customers(route: Route | list[int], num_customers: int) -> list[int]:
+    return [n for n in route if 1 <= n <= num_customers]
+
+
+def _split_at_depot(route: Route) -> list[Route]:
+    """A pass through the depot ends one trip and starts the next."""
+    trips: list[Route] = [()]
+    for node in route:
+        if node == 0:
+            trips.append(())
+        else:
+            trips[-1] = (*trips[-1], node)
+    return [t for t in trips if t]
+
+
+def _segments(route: Route, num_customers: int) -> list[list[int]]:
+    return [_customers(t, num_customers) for t in _split_at_depot(route)]

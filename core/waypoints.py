@@ -1,0 +1,126 @@
+"""Fly-around and fly-over waypoints (paper 4.2.3): the geometry, nothing about search.
+
+All ellipse work happens in the ellipse's own unit-circle frame: the affine map that turns the
+ellipse into the unit circle keeps lines, tangency and intersections, so tangents from a point,
+and the corner where the origin tangent meets the end tangent, are closed-form there.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Ellipse:
+    """An ellipse in the plane: centre, semi-axes (grown by whatever margin the caller wants)
+    and the direction (cos, sin) of the first axis."""
+
+    cx: float
+    cy: float
+    a: float
+    b: float
+    cos: float
+    sin: float
+
+    def to_unit(self, x: float, y: float) -> tuple[float, float]:
+        dx, dy = x - self.cx, y - self.cy
+        return ((dx * self.cos + dy * self.sin) / self.a, (-dx * self.sin + dy * self.cos) / self.b)
+
+    def from_unit(self, u: float, v: float) -> tuple[float, float]:
+        du, dv = u * self.a, v * self.b
+        return (self.cx + du * self.cos - dv * self.sin, self.cy + du * self.sin + dv * self.cos)
+
+    def contains(self, x: float, y: float) -> bool:
+        u, v = self.to_unit(x, y)
+        return u * u + v * v < 1.0
+
+
+def _tangent_angles(u: float, v: float) -> tuple[float, float] | None:
+    """Angles (on the unit circle) of the two tangent points seen from (u, v), or None when
+    the point is inside the circle."""
+    rho = math.hypot(u, v)
+    if rho <= 1.0 + 1e-9:
+        return None
+    base = math.atan2(v, u)
+    spread = math.acos(1.0 / rho)
+    return base + spread, base - spread
+
+
+def _wrap(angle: float) -> float:
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def fly_around_points(
+    ellipse: Ellipse, origin: tuple[float, float], target: tuple[float, float], side: int,
+    max_corner_deg: float = 60.0,
+) -> list[tuple[float, float]] | None:
+    """Waypoints that take a straight path from `origin` to `target` around `ellipse` on one
+    side (+1: the ellipse on the right, i.e. pass on the left; -1: the other way).
+
+    The origin tangent and the end tangent on that side meet at one corner (rules 1-4 of the
+    paper choose between the two sides). Where they meet at a sharp angle, far from the
+    ellipse, the corner is replaced by a chain of tangent lines, each turning at most
+    `max_corner_deg`, so the waypoints stay close to the obstacle. None when either point is
+    inside the ellipse.
+    """
+    o = ellipse.to_unit(*origin)
+    t = ellipse.to_unit(*target)
+    from_origin = _tangent_angles(*o)
+    from_target = _tangent_angles(*t)
+    if from_origin is None or from_target is None:
+        return None
+    # In the unit frame, walking from origin to target, the tangent point more to the left of
+    # the walking direction belongs to the left pass (side +1).
+    heading = math.atan2(t[1] - o[1], t[0] - o[0])
+    cross_o = [math.sin(a - heading) for a in from_origin]
+    cross_t = [math.sin(a - heading) for a in from_target]
+    if side > 0:
+        start = from_origin[0] if cross_o[0] >= cross_o[1] else from_origin[1]
+        end = from_target[0] if cross_t[0] >= cross_t[1] else from_target[1]
+    else:
+        start = from_origin[0] if cross_o[0] < cross_o[1] else from_origin[1]
+        end = from_target[0] if cross_t[0] < cross_t[1] else from_target[1]
+    # Sweep on the circle from the origin's tangent point to the target's: passing on the
+    # left of the circle runs clockwise around it, passing on the right counter-clockwise.
+    sweep = _wrap(end - start)
+    if side > 0 and sweep > 0:
+        sweep -= 2.0 * math.pi
+    if side < 0 and sweep < 0:
+        sweep += 2.0 * math.pi
+    if abs(sweep) < 1e-9:
+        # Both tangents touch at the same point: the path grazes the ellipse; go via the
+        # point just outside it.
+        u, v = math.cos(start) * 1.0, math.sin(start) * 1.0
+        return [ellipse.from_unit(u, v)]
+    pieces = max(1, math.ceil(abs(math.degrees(sweep)) / max_corner_deg))
+    step = sweep / pieces
+    # Consecutive tangent lines at angles a and a + step meet at radius 1 / cos(step / 2),
+    # at the mid angle.
+    radius = 1.0 / math.cos(step / 2.0)
+    points = []
+    for k in range(pieces):
+        mid = start + (k + 0.5) * step
+        points.append(ellipse.from_unit(radius * math.cos(mid), radius * math.sin(mid)))
+    return points
+
+
+def line_crossing(
+    ellipse: Ellipse, origin: tuple[float, float], target: tuple[float, float]
+) -> tuple[float, float] | None:
+    """Where the line origin -> target enters and leaves the ellipse, as fractions of the
+    segment (may fall outside [0, 1]); None when the line misses it. The fly-over pair P, Q
+    sits above these two points (paper Fig. 7)."""
+    o = ellipse.to_unit(*origin)
+    t = ellipse.to_unit(*target)
+    du, dv = t[0] - o[0], t[1] - o[1]
+    qa = du * du + dv * dv
+    if qa < 1e-18:
+        return None
+    qb = 2.0 * (o[0] * du + o[1] * dv)
+    qc = o[0] * o[0] + o[1] * o[1] - 1.0
+    disc = qb * qb - 4.0 * qa * qc
+    if disc <= 0:
+        return None
+    root = math.sqrt(disc)
+    return (-qb - root) / (2.0 * qa), (-qb + root) / (2.0 * qa)
