@@ -11,11 +11,42 @@ descending. This is the only energy formula in the project: estimates and real l
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass
+
 import numpy as np
 
 from core.model import GRAVITY_MPS2, FloatArray, Vehicle
 
 JOULES_PER_WH = 3600.0
+
+
+@dataclass(frozen=True)
+class EnergyRates:
+    """The coefficients of the formula above for one vehicle and payload, in Wh per metre:
+    flown, climbed and descended. Scalar code (the planner's inner loops) evaluates segments
+    with `segment_wh`; array code uses `segment_energy_wh`; both apply these same rates."""
+
+    per_metre_wh: float
+    per_metre_up_wh: float
+    per_metre_down_wh: float
+
+    def segment_wh(self, horizontal_m: float, climb_m: float) -> float:
+        length = math.hypot(horizontal_m, climb_m)
+        if climb_m >= 0.0:
+            return self.per_metre_wh * length + self.per_metre_up_wh * climb_m
+        return self.per_metre_wh * length + self.per_metre_down_wh * climb_m
+
+
+def energy_rates(vehicle: Vehicle, payload_kg: float) -> EnergyRates:
+    """The rates of the energy formula for `vehicle` carrying `payload_kg`."""
+    weight_n = vehicle.mass_kg(payload_kg) * GRAVITY_MPS2
+    return EnergyRates(
+        per_metre_wh=weight_n / (vehicle.lift_to_drag * vehicle.efficiency) / JOULES_PER_WH,
+        per_metre_up_wh=weight_n / vehicle.efficiency / JOULES_PER_WH,
+        per_metre_down_wh=vehicle.descent_recovery * weight_n * vehicle.efficiency
+        / JOULES_PER_WH,
+    )
 
 
 def segment_energy_wh(
@@ -26,16 +57,12 @@ def segment_energy_wh(
 ) -> float | FloatArray:
     """Energy (Wh) of straight segments of horizontal length `horizontal_m` and height change
     `climb_m` (negative when descending). Works elementwise on arrays."""
-    weight_n = vehicle.mass_kg(payload_kg) * GRAVITY_MPS2
+    rates = energy_rates(vehicle, payload_kg)
     length_m = np.hypot(horizontal_m, climb_m)
     up_m = np.maximum(climb_m, 0.0)
     down_m = np.maximum(-np.asarray(climb_m, dtype=float), 0.0)
-    joules = (
-        weight_n * length_m / (vehicle.lift_to_drag * vehicle.efficiency)
-        + weight_n * up_m / vehicle.efficiency
-        - vehicle.descent_recovery * weight_n * down_m * vehicle.efficiency
-    )
-    return joules / JOULES_PER_WH
+    return (rates.per_metre_wh * length_m + rates.per_metre_up_wh * up_m
+            - rates.per_metre_down_wh * down_m)
 
 
 def path_energy_wh(samples: FloatArray, vehicle: Vehicle, payload_kg: float) -> float:

@@ -46,6 +46,8 @@ bound (it densifies the path and subtracts half its spacing) still passes next t
 MARGIN_SCHEDULE = (0.3, 0.8, 1.6)
 """Search margins, in horizontal turning radii, tried in turn when the rounded path touches an
 envelope."""
+SEARCH_EXPANSIONS = 4000
+GLIDE_EXPANSIONS = 400
 FIXED_WING_ATTEMPTS = (("glide", 0.3), ("helix", 0.3), ("glide", 0.8), ("helix", 0.8),
                        ("helix", 1.6))
 """A fixed-wing vehicle first tries to climb out and glide in on straight slopes; where there
@@ -182,6 +184,8 @@ def plan_leg(
             max_altitude_m=params.max_altitude_m, grow_m=grow, hard_grow_m=hard,
             top_margin_m=hard + 1.0, allow_fly_over=params.allow_fly_over,
             strategy=strategy, deadline=deadline,
+            # A glide that does not fit shows quickly; the helix after it rarely fails.
+            max_expansions=GLIDE_EXPANSIONS if mode == "glide" else SEARCH_EXPANSIONS,
         )
         ids = [b.id for b in obstacles.buildings]
         found = LegSearch(layer, ids, node_start, search_goal, settings, exempt=exempt).run()

@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from core.energy import segment_energy_wh
+from core.energy import energy_rates
 from core.model import Decision, FailureReason, Vehicle
 from core.obstacles import EnvelopeLayer, SegmentConflict
 from core.waypoints import Ellipse, fly_around_points, line_crossing
@@ -129,6 +129,7 @@ class LegSearch:
         self.s = settings
         self.exempt = exempt
         vehicle = settings.vehicle
+        self.rates = energy_rates(vehicle, settings.payload_kg)
         self.climb_slope = math.tan(SLOPE_USE * vehicle.max_climb_rad)
         self.descent_slope = math.tan(SLOPE_USE * vehicle.max_descent_rad)
         # Horizontal room the vertical arcs at both ends of a slope need.
@@ -186,9 +187,9 @@ class LegSearch:
         return None
     def _energy(self, points: Sequence[Point3]) -> float:
         total = 0.0
+        rates = self.rates
         for (x0, y0, z0), (x1, y1, z1) in itertools.pairwise(points):
-            total += float(segment_energy_wh(math.hypot(x1 - x0, y1 - y0), z1 - z0,
-                                             self.s.vehicle, self.s.payload_kg))
+            total += rates.segment_wh(math.hypot(x1 - x0, y1 - y0), z1 - z0)
         return total
 
     def _first_conflict(self, points: Sequence[Point3]) -> tuple[SegmentConflict, float] | None:
@@ -250,7 +251,7 @@ class LegSearch:
     def _landing_energy(self, z: float) -> float:
         if not self.goal.column:
             return 0.0
-        return float(segment_energy_wh(0.0, self.goal.z - z, self.s.vehicle, self.s.payload_kg))
+        return self.rates.segment_wh(0.0, self.goal.z - z)
 
     # -- candidates (paper 4.2.3) ------------------------------------------------------------
     def _ellipse(self, envelope: int, grow: float) -> Ellipse:

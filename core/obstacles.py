@@ -36,6 +36,12 @@ SPLIT_AREA_RATIO = 1.8
 SPLIT_MIN_SIZE_M = 30.0
 """Footprints whose envelope is shorter than this (major diameter) are never split."""
 SPLIT_MAX_DEPTH = 3
+GRID_CELL_M = 64.0
+GRID_PAD_M = 32.0
+"""The scalar queries of the waypoint search go through a uniform grid whose cells list every
+envelope whose box, padded by this much, overlaps them: a dict lookup per cell the segment
+crosses is far cheaper than a tree query for the handful of candidates a segment has. Queries
+with a larger margin use the STRtree."""
 
 
 @dataclass(frozen=True)
@@ -125,6 +131,15 @@ class EnvelopeLayer:
         self.sin = np.sin([e.angle_rad for e in envelopes]) if envelopes else np.zeros(0)
         self.top = np.array([e.top_m for e in envelopes], dtype=float)
         self.roof = np.array([e.roof_m for e in envelopes], dtype=float)
+        # Plain lists of the same numbers for the scalar narrow phase, where a handful of
+        # candidates makes numpy's per-call cost dominate.
+        self._cx_list = self.cx.tolist()
+        self._cy_list = self.cy.tolist()
+        self._a_list = self.a.tolist()
+        self._b_list = self.b.tolist()
+        self._cos_list = np.asarray(self.cos, dtype=float).tolist()
+        self._sin_list = np.asarray(self.sin, dtype=float).tolist()
+        self._top_list = self.top.tolist()
         # Broad phase: the ellipses' bounding circles' boxes, queried with a distance.
         boxes = [
             shapely.box(e.center_x_m - e.semi_major_m, e.center_y_m - e.semi_major_m,
@@ -132,6 +147,7 @@ class EnvelopeLayer:
             for e in envelopes
         ]
         self._tree = shapely.STRtree(boxes)
+        self._grid = _Grid(self.cx, self.cy, self.a, GRID_CELL_M, GRID_PAD_M)
         self._exact: dict[int, Polygon | MultiPolygon] = {}
         self._exact_lock = threading.Lock()
 
@@ -143,6 +159,9 @@ class EnvelopeLayer:
         """Indices of envelopes whose bounding box comes within `grow_m` of the segment (xy)."""
         if len(self.envelopes) == 0:
             return np.zeros(0, dtype=np.int64)
+        if grow_m <= GRID_PAD_M:
+            return np.asarray(sorted(self._grid.along(p0[0], p0[1], p1[0], p1[1])),
+                              dtype=np.int64)
         if abs(p0[0] - p1[0]) < 1e-12 and abs(p0[1] - p1[1]) < 1e-12:
             geometry: BaseGeometry = shapely.Point(p0[0], p0[1])
         else:
@@ -203,41 +222,47 @@ class EnvelopeLayer:
             idx = np.array([i for i in idx if int(i) not in skipped], dtype=np.int64)
         if len(idx) == 0:
             return []
-        x = np.array([p0[0], p1[0]], dtype=float)
-        y = np.array([p0[1], p1[1]], dtype=float)
-        u, v = self._local(idx, x, y, grow_m)
-        du = u[:, 1] - u[:, 0]
-        dv = v[:, 1] - v[:, 0]
-        qa = du * du + dv * dv
-        qb = 2.0 * (u[:, 0] * du + v[:, 0] * dv)
-        qc = u[:, 0] ** 2 + v[:, 0] ** 2 - 1.0
-        with np.errstate(divide="ignore", invalid="ignore"):
-            disc = qb * qb - 4.0 * qa * qc
-            root = np.sqrt(np.maximum(disc, 0.0))
-            moving = qa > 1e-18
-            t_in = np.where(moving, (-qb - root) / (2.0 * qa), np.where(qc < 0, -np.inf, np.inf))
-            t_out = np.where(moving, (-qb + root) / (2.0 * qa), np.where(qc < 0, np.inf, -np.inf))
-            t_in = np.where(moving & (disc <= 0), np.inf, t_in)
-            t_out = np.where(moving & (disc <= 0), -np.inf, t_out)
-        # Height: the segment is below the raised top for t in (-inf, tz) or (tz, inf).
-        z0, z1 = float(p0[2]), float(p1[2])
-        top = self.top[idx] + grow_top_m
+        hits: list[SegmentConflict] = []
+        x0, y0, z0 = float(p0[0]), float(p0[1]), float(p0[2])
+        x1, y1, z1 = float(p1[0]), float(p1[1]), float(p1[2])
         dz = z1 - z0
-        with np.errstate(divide="ignore", invalid="ignore"):
-            tz = np.where(abs(dz) > 1e-12, (top - z0) / dz, np.nan)
-        below_lo = np.where(abs(dz) > 1e-12, np.where(dz > 0, -np.inf, tz),
-                            np.where(z0 < top, -np.inf, np.inf))
-        below_hi = np.where(abs(dz) > 1e-12, np.where(dz > 0, tz, np.inf),
-                            np.where(z0 < top, np.inf, -np.inf))
-        lo = np.maximum.reduce([t_in, below_lo, np.zeros_like(t_in)])
-        hi = np.minimum.reduce([t_out, below_hi, np.ones_like(t_out)])
-        hit = lo < hi
-        order = np.argsort(lo[hit], kind="stable")
-        hits = idx[hit][order]
-        return [
-            SegmentConflict(int(i), float(a), float(b))
-            for i, a, b in zip(hits, lo[hit][order], hi[hit][order], strict=True)
-        ]
+        for i in idx.tolist():
+            # The segment in the ellipse's unit-circle frame: |o + t d| < 1 inside.
+            c, s_ = self._cos_list[i], self._sin_list[i]
+            ga, gb = self._a_list[i] + grow_m, self._b_list[i] + grow_m
+            ox, oy = x0 - self._cx_list[i], y0 - self._cy_list[i]
+            ou, ov = (ox * c + oy * s_) / ga, (-ox * s_ + oy * c) / gb
+            ex, ey = x1 - self._cx_list[i], y1 - self._cy_list[i]
+            du = (ex * c + ey * s_) / ga - ou
+            dv = (-ex * s_ + ey * c) / gb - ov
+            qa = du * du + dv * dv
+            qc = ou * ou + ov * ov - 1.0
+            if qa < 1e-18:
+                if qc >= 0.0:
+                    continue
+                t_in, t_out = -math.inf, math.inf
+            else:
+                qb = 2.0 * (ou * du + ov * dv)
+                disc = qb * qb - 4.0 * qa * qc
+                if disc <= 0.0:
+                    continue
+                root = math.sqrt(disc)
+                t_in, t_out = (-qb - root) / (2.0 * qa), (-qb + root) / (2.0 * qa)
+            # Below the raised top for t on one side of tz.
+            top = self._top_list[i] + grow_top_m
+            if abs(dz) > 1e-12:
+                tz = (top - z0) / dz
+                below_lo, below_hi = (-math.inf, tz) if dz > 0 else (tz, math.inf)
+            elif z0 < top:
+                below_lo, below_hi = -math.inf, math.inf
+            else:
+                continue
+            lo = max(t_in, below_lo, 0.0)
+            hi = min(t_out, below_hi, 1.0)
+            if lo < hi:
+                hits.append(SegmentConflict(i, lo, hi))
+        hits.sort(key=lambda h: h.entry_t)
+        return hits
 
     def first_point_conflict(
         self, samples: FloatArray, grow_m: float, grow_top_m: float, skip: Iterable[int] = ()
@@ -271,13 +296,25 @@ class EnvelopeLayer:
 
     def containing(self, point: Sequence[float], grow_m: float, grow_top_m: float) -> list[int]:
         """Envelopes (grown) that contain the 3D point."""
-        samples = np.asarray([point[:3]], dtype=float)
-        idx = self.near_points(samples[:, :2], grow_m)
-        if len(idx) == 0:
+        if len(self.envelopes) == 0:
             return []
-        u, v = self._local(idx, samples[:, 0], samples[:, 1], grow_m)
-        inside = (u[:, 0] ** 2 + v[:, 0] ** 2 < 1.0) & (samples[0, 2] < self.top[idx] + grow_top_m)
-        return [int(i) for i in idx[inside]]
+        x, y, z = float(point[0]), float(point[1]), float(point[2])
+        if grow_m <= GRID_PAD_M:
+            found = sorted(self._grid.along(x, y, x, y))
+        else:
+            found = self._tree.query(shapely.Point(x, y), predicate="dwithin",
+                                     distance=grow_m + 1e-6).tolist()
+        inside = []
+        for i in found:
+            if z >= self._top_list[i] + grow_top_m:
+                continue
+            c, s_ = self._cos_list[i], self._sin_list[i]
+            dx, dy = x - self._cx_list[i], y - self._cy_list[i]
+            u = (dx * c + dy * s_) / (self._a_list[i] + grow_m)
+            v = (-dx * s_ + dy * c) / (self._b_list[i] + grow_m)
+            if u * u + v * v < 1.0:
+                inside.append(i)
+        return inside
 
     # -- exact zones for envelopes the planner has to start or end inside ---------------------
     def exact_zone(self, envelope: int) -> Polygon | MultiPolygon:
@@ -353,3 +390,54 @@ class ObstacleIndex:
             if d < best:
                 best, nearest = d, int(i)
         return best, nearest
+
+
+class _Grid:
+    """A uniform grid over envelope boxes (centre +- semi-major, padded): the broad phase of
+    scalar segment and point queries."""
+
+    def __init__(self, cx: FloatArray, cy: FloatArray, radius: FloatArray, cell_m: float,
+                 pad_m: float) -> None:
+        self.cell = cell_m
+        self.cells: dict[tuple[int, int], list[int]] = {}
+        for i, (x, y, r) in enumerate(zip(cx.tolist(), cy.tolist(), radius.tolist(),
+                                          strict=True)):
+            reach = r + pad_m
+            for gx in range(math.floor((x - reach) / cell_m), math.floor((x + reach) / cell_m) + 1):
+                for gy in range(math.floor((y - reach) / cell_m),
+                                math.floor((y + reach) / cell_m) + 1):
+                    self.cells.setdefault((gx, gy), []).append(i)
+
+    def along(self, x0: float, y0: float, x1: float, y1: float) -> set[int]:
+        """Envelopes listed in every cell the segment passes through (Amanatides-Woo walk)."""
+        cell = self.cell
+        gx, gy = math.floor(x0 / cell), math.floor(y0 / cell)
+        end_x, end_y = math.floor(x1 / cell), math.floor(y1 / cell)
+        dx, dy = x1 - x0, y1 - y0
+        step_x = 1 if dx > 0 else -1
+        step_y = 1 if dy > 0 else -1
+        t_delta_x = abs(cell / dx) if dx != 0 else math.inf
+        t_delta_y = abs(cell / dy) if dy != 0 else math.inf
+        next_x = (gx + (step_x > 0)) * cell
+        next_y = (gy + (step_y > 0)) * cell
+        t_max_x = (next_x - x0) / dx if dx != 0 else math.inf
+        t_max_y = (next_y - y0) / dy if dy != 0 else math.inf
+        found: set[int] = set()
+        cells = self.cells
+        for _ in range(100000):
+            listed = cells.get((gx, gy))
+            if listed:
+                found.update(listed)
+            if gx == end_x and gy == end_y:
+                break
+            if t_max_x < t_max_y:
+                if t_max_x > 1.0:
+                    break
+                gx += step_x
+                t_max_x += t_delta_x
+            else:
+                if t_max_y > 1.0:
+                    break
+                gy += step_y
+                t_max_y += t_delta_y
+        return found

@@ -15,8 +15,8 @@ and the result is exact for the given order (up to the chain restriction above).
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
-from functools import lru_cache
 
 import numpy as np
 
@@ -35,9 +35,18 @@ class ChargeGraph:
     next_hop: np.ndarray
 
 
-@lru_cache(maxsize=8)
+_GRAPHS: weakref.WeakKeyDictionary[RoutingProblem, ChargeGraph] = weakref.WeakKeyDictionary()
+"""One graph per live problem, freed with it (problems can be large)."""
+
+
 def charge_graph(problem: RoutingProblem) -> ChargeGraph:
-    """Floyd-Warshall over the charging nodes (the depot and the stations)."""
+    """Floyd-Warshall over the charging nodes (the depot and the stations), once per problem."""
+    if problem not in _GRAPHS:
+        _GRAPHS[problem] = _floyd_warshall(problem)
+    return _GRAPHS[problem]
+
+
+def _floyd_warshall(problem: RoutingProblem) -> ChargeGraph:
     q = problem.charge_nodes
     cost = problem.cost[np.ix_(q, q)].copy()
     energy = (

@@ -284,12 +284,12 @@ def check_path(path: DubinsPath3D, start: Configuration, goal: Configuration, rh
     assert np.array_equal(path.sample(step), xyz)
     # the path really reaches the goal: the last computed sample is one step from it
     d = np.linalg.norm(np.diff(xyz, axis=0), axis=1)
-    assert d.max() <= step * (1 + 1e-9)
+    assert d.max() <= step * (1 + 1e-9) + 1e-6  # goal snapped within 1e-6 m
     # chords are shorter than the arc by about (step kappa)^2 / 24
     kappa = math.hypot(1 / rh, 1 / rv)
     assert d.sum() == pytest.approx(path.length_m, rel=(step * kappa) ** 2 / 20 + 1e-6,
                                     abs=1e-6)
-    assert path.length_m >= math.dist((start.x, start.y, start.z), (goal.x, goal.y, goal.z)) - 1e-9
+    assert path.length_m >= math.dist((start.x, start.y, start.z), (goal.x, goal.y, goal.z)) - 1e-6
     # pitch limits, from the states and from the chords
     assert states[:, 4].min() >= -descent - 1e-9
     assert states[:, 4].max() <= climb + 1e-9

@@ -31,11 +31,14 @@ def _ellipse_ring(e: Envelope, count: int = 8192) -> np.ndarray:
 
 def _margin(e: Envelope, footprint: Polygon | MultiPolygon) -> float:
     """Least distance from the footprint to the ellipse boundary (a lower bound: the
-    polygonised boundary lies inside the ellipse)."""
-    ring = shapely.LinearRing(_ellipse_ring(e))
+    polygonised boundary lies inside the ellipse, by at most its chords' sag, which is added
+    back so the bound is not stricter than the ellipse itself)."""
+    count = 8192
+    ring = shapely.LinearRing(_ellipse_ring(e, count))
     assert shapely.contains(shapely.Polygon(ring), footprint)
     vertices = shapely.points(shapely.get_coordinates(footprint))
-    return float(shapely.distance(vertices, ring).min())
+    sag = e.semi_major_m * (1.0 - math.cos(math.pi / count))
+    return float(shapely.distance(vertices, ring).min()) + sag
 
 
 def _assert_encloses(footprint: Polygon | MultiPolygon, r: float) -> Envelope:
