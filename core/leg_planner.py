@@ -25,7 +25,15 @@ import numpy as np
 
 from core.dubins import dubins_path_3d
 from core.energy import path_energy_wh, path_length_m
-from core.leg_search import LegSearch, Point3, SearchFailure, SearchGoal, SearchSettings
+from core.leg_search import (
+    TANGENT_CLEARANCE_M,
+    LegSearch,
+    Point3,
+    SearchFailure,
+    SearchGoal,
+    SearchResult,
+    SearchSettings,
+)
 from core.model import (
     Configuration,
     Decision,
@@ -39,6 +47,7 @@ from core.model import (
 )
 from core.obstacles import EnvelopeLayer, ObstacleIndex
 from core.verify import verify_path, violations
+from core.visibility import shortest_level_path
 
 VERIFY_SLACK_M = 0.2
 """Extra distance a start or goal must keep beyond r, so that the verifier's conservative
@@ -87,6 +96,11 @@ def _configurations(points: Sequence[Point3], vehicle: Vehicle) -> list[Configur
             vectors.append(np.subtract(points[i + 1], p))
         units = [v / np.linalg.norm(v) for v in vectors if np.linalg.norm(v) > 1e-9]
         direction = np.sum(units, axis=0) if units else np.array([1.0, 0.0, 0.0])
+        # Next to a level segment the pose is level too: the climb or descent then rounds off
+        # before the level part instead of overshooting it (a fly-over would rise above its
+        # height, possibly past the ceiling).
+        if any(abs(v[2]) < 1e-9 * max(1.0, float(np.linalg.norm(v))) for v in vectors):
+            direction = np.array([direction[0], direction[1], 0.0])
         horizontal = math.hypot(direction[0], direction[1])
         if horizontal > 1e-9:
             heading = math.atan2(direction[1], direction[0])
@@ -189,6 +203,9 @@ def plan_leg(
         )
         ids = [b.id for b in obstacles.buildings]
         found = LegSearch(layer, ids, node_start, search_goal, settings, exempt=exempt).run()
+        if (isinstance(found, SearchFailure) and found.reason is FailureReason.BLOCKED
+                and mode != "glide"):
+            found = _level_fallback(layer, node_start, g, settings, exempt) or found
         if isinstance(found, SearchFailure):
             building = int(layer.owner[found.building_index]) if (
                 found.building_index is not None) else None
@@ -198,6 +215,12 @@ def plan_leg(
             last = failure
             continue
         points = list(found.points)
+        if mode == "vertical":
+            # The search may have climbed straight up over the start (to fly over a building
+            # beside it): that is part of the take-off.
+            while len(points) > 1 and points[1][:2] == points[0][:2]:
+                points.pop(0)
+            node_start = points[0]
         if mode != "glide":
             points.append((g[0], g[1], points[-1][2]))
         if mode == "helix":
@@ -221,6 +244,22 @@ def plan_leg(
         return _finish(samples, poses, found.decisions, obstacles, vehicle, params, payload_kg)
     assert last is not None
     return last
+
+
+def _level_fallback(layer: EnvelopeLayer, start: Point3, goal: Sequence[float],
+                    settings: SearchSettings, exempt: frozenset[int]) -> SearchResult | None:
+    """The shortest way round at the start's altitude, on the visibility graph of the
+    envelopes, for when the tangent-guided search boxes itself in."""
+    path = shortest_level_path(
+        layer, (start[0], start[1]), (goal[0], goal[1]), start[2], settings.grow_m,
+        settings.hard_grow_m, settings.top_margin_m, TANGENT_CLEARANCE_M, exempt,
+        settings.deadline)
+    if path is None:
+        return None
+    points = tuple((x, y, start[2]) for x, y in path)
+    decision = Decision("fly_around", None, f"shortest way round at {start[2]:.1f} m on the "
+                        "visibility graph of the envelopes (the tangent search was boxed in)")
+    return SearchResult(points, (decision,))
 
 
 def _touches(layer: EnvelopeLayer, samples: FloatArray, hard: float, exempt: frozenset[int]

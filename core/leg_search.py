@@ -28,11 +28,19 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+import shapely
+import shapely.geometry.polygon
 
 from core.energy import energy_rates
 from core.model import Decision, FailureReason, Vehicle
 from core.obstacles import EnvelopeLayer, SegmentConflict
-from core.waypoints import Ellipse, fly_around_points, line_crossing
+from core.waypoints import (
+    Ellipse,
+    ellipse_polygon,
+    fly_around_points,
+    line_crossing,
+    polygon_fly_around,
+)
 
 Point3 = tuple[float, float, float]
 
@@ -43,6 +51,8 @@ TANGENT_CLEARANCE_M = 0.5
 """Waypoints are made on ellipses this much larger than the ones conflicts are checked against,
 so the new segments clear them by a margin instead of grazing them (a grazing segment is
 judged by rounding, and the search then creeps along the boundary)."""
+MAX_CLUSTER_ROUNDS = 6
+"""How many times a cluster may grow by the neighbours its fly-around points fall into."""
 HEURISTIC_WEIGHT = 1.0
 """Weight of the estimate in best-first search: 1 is A*; more expands fewer states."""
 MAX_PENDING = 16
@@ -98,7 +108,6 @@ class SearchResult:
     points: tuple[Point3, ...]
     """The polyline from the start node to the goal (for a column goal: above it)."""
     decisions: tuple[Decision, ...]
-    energy_wh: float
 
 
 @dataclass(frozen=True)
@@ -158,6 +167,9 @@ class LegSearch:
         """
         dx, dy = target[0] - p[0], target[1] - p[1]
         dh = math.hypot(dx, dy)
+        if self.goal.column and target[2] > p[2] + 1e-6 and p[:2] == self.start[:2]:
+            # A vertical take-off vehicle still over its start climbs straight up.
+            return [(p[0], p[1], target[2]), target]
         level = max(p[2], target[2], self.s.cruise_altitude_m)
         rise, drop = level - p[2], level - target[2]
         # Each change of height gets a run long enough for its slope and its two vertical arcs.
@@ -219,14 +231,14 @@ class LegSearch:
                 return hit
         return None
 
-    def _exact_conflict(self, points: Sequence[Point3]) -> bool:
-        """Whether the polyline comes within the exact safety zone of an exempt envelope (one
-        that the start or goal lies inside, where tangents cannot be drawn)."""
+    def _exact_conflict(self, points: Sequence[Point3]) -> int | None:
+        """The exempt envelope (one that the start or goal lies inside, where tangents to the
+        ellipse cannot be drawn) whose exact safety zone the polyline enters, if any."""
         if not self.exempt:
-            return False
+            return None
         samples = _densify(points, 1.0)
-        return self.layer.exact_samples_conflict(samples, self.exempt, self.s.hard_grow_m
-                                                 ) is not None
+        hit = self.layer.exact_samples_conflict(samples, self.exempt, self.s.hard_grow_m)
+        return None if hit is None else hit[1]
 
     def _count_conflicts(self, points: Sequence[Point3]) -> tuple[int, set[int]]:
         seen: set[int] = set()
@@ -293,11 +305,17 @@ class LegSearch:
             if corners is None:
                 continue
             points = tuple((x, y, cruise_z) for x, y in corners)
-            if not all(self._point_is_free(q) for q in points):
-                continue
+            what = "the envelope"
+            blockers = self._blockers(points)
+            if blockers:
+                cluster = self._cluster_fly_around(envelope, blockers, p, target, side, cruise_z)
+                if cluster is None:
+                    continue
+                points, size = cluster
+                what = f"a cluster of {size} envelopes too close to pass between"
             child = self._push_targets(state, points, Decision(
                 "fly_around", building,
-                f"{'left' if side > 0 else 'right'} of the envelope at {cruise_z:.1f} m"))
+                f"{'left' if side > 0 else 'right'} of {what} at {cruise_z:.1f} m"))
             key = self._paper_key(state, points, target) if self.s.strategy == "paper" else ()
             around.append((key, child))
         around.sort(key=lambda item: item[0])
@@ -312,6 +330,61 @@ class LegSearch:
             children.append(over)
         for child in children:
             child.last_avoided = envelope
+        return children
+
+    def _blockers(self, points: Sequence[Point3]) -> set[int]:
+        """Envelopes (hard margin) that contain any of the points."""
+        found: set[int] = set()
+        for q in points:
+            found.update(self.layer.containing(q, self.s.hard_grow_m, self.s.top_margin_m))
+        return found
+
+    def _cluster_fly_around(self, envelope: int, blockers: set[int], p: Point3, target: Point3,
+                            side: int, z: float) -> tuple[tuple[Point3, ...], int] | None:
+        """Fly around the convex hull of an envelope and the neighbours its own fly-around
+        points fall into, growing the cluster until the points are free (a tangent method
+        otherwise shuttles between two obstacles that stand too close to pass between)."""
+        cluster = {envelope} | blockers
+        grow = self.s.grow_m + TANGENT_CLEARANCE_M
+        for _ in range(MAX_CLUSTER_ROUNDS):
+            vertices = [v for e in sorted(cluster)
+                        for v in ellipse_polygon(self._ellipse(e, grow))]
+            hull = shapely.MultiPoint(vertices).convex_hull
+            if not isinstance(hull, shapely.Polygon):
+                return None
+            ring = list(shapely.geometry.polygon.orient(hull, 1.0).exterior.coords)[:-1]
+            corners = polygon_fly_around(ring, (p[0], p[1]), (target[0], target[1]), side)
+            if corners is None:
+                return None
+            points = tuple((x, y, z) for x, y in corners)
+            more = self._blockers(points) - cluster
+            if not more:
+                return points, len(cluster)
+            cluster |= more
+        return None
+
+    def _exact_candidates(self, state: _State, target: Point3, envelope: int) -> list[_State]:
+        """Fly-around points for a building next to the start or goal, around its exact zone
+        (footprint grown by r and the margins) rather than its envelope."""
+        # The smallest rectangle round the zone: few corners, and all of them outside it.
+        zone = shapely.oriented_envelope(self.layer.exact_zone(envelope).buffer(
+            self.s.hard_grow_m + TANGENT_CLEARANCE_M, quad_segs=2))
+        if not isinstance(zone, shapely.Polygon):
+            return []
+        ring = list(shapely.geometry.polygon.orient(zone, 1.0).exterior.coords)[:-1]
+        p = state.position
+        building = self.building_ids[int(self.layer.owner[envelope])]
+        children = []
+        for side in (1, -1):
+            corners = polygon_fly_around(ring, (p[0], p[1]), (target[0], target[1]), side)
+            if corners is None:
+                continue
+            points = tuple((x, y, p[2]) for x, y in corners)
+            child = self._push_targets(state, points, Decision(
+                "fly_around", building,
+                f"{'left' if side > 0 else 'right'} of the building next to the start or goal"))
+            child.last_avoided = envelope
+            children.append(child)
         return children
 
     def _push_targets(self, state: _State, points: tuple[Point3, ...], decision: Decision
@@ -333,6 +406,26 @@ class LegSearch:
                 f"would need {z_over:.1f} m, at or above the ceiling "
                 f"{self.s.max_altitude_m:.1f} m"))
             return None
+        decision = Decision("fly_over", building, f"over the roof at {z_over:.1f} m")
+        pair = self._over_pair(envelope, p, target, z_over)
+        if pair is not None and self._edge(p, pair[0]) is not None:
+            return self._push_targets(state, pair, decision)
+        # Too close to climb in time: start the climb one waypoint back, where the edge that
+        # brought us here began, if the line from there allows it.
+        parent = state.parent
+        if parent is None:
+            return None
+        pair = self._over_pair(envelope, parent.position, target, z_over)
+        if pair is None or self._edge(parent.position, pair[0]) is None:
+            return None
+        return _State(parent.position, pair + state.pending, parent.g, parent.parent,
+                      parent.via, (*parent.decisions, *state.decisions, decision),
+                      parent.last_avoided)
+
+    def _over_pair(self, envelope: int, p: Point3, target: Point3, z_over: float
+                   ) -> tuple[Point3, Point3] | None:
+        """The fly-over pair P, Q: where the line p -> target enters and leaves the envelope,
+        at the fly-over height (paper Fig. 7)."""
         grow = self._grow_outside(envelope, p, target)
         if grow is None:
             return None
@@ -342,10 +435,8 @@ class LegSearch:
             return None
         t_in, t_out = crossing
         dx, dy = target[0] - p[0], target[1] - p[1]
-        entry = (p[0] + dx * t_in, p[1] + dy * t_in, z_over)
-        leave = (p[0] + dx * t_out, p[1] + dy * t_out, z_over)
-        return self._push_targets(state, (entry, leave), Decision(
-            "fly_over", building, f"over the roof at {z_over:.1f} m"))
+        return ((p[0] + dx * t_in, p[1] + dy * t_in, z_over),
+                (p[0] + dx * t_out, p[1] + dy * t_out, z_over))
 
     def _paper_key(self, state: _State, points: tuple[Point3, ...], target: Point3) -> tuple:
         """Rules 1-4: fewest conflicts on the origin tangent, avoid the last obstacle avoided,
@@ -364,8 +455,10 @@ class LegSearch:
         p = state.position
         if p[2] > self.s.cruise_altitude_m + 1e-6:
             return False
-        around_points = [p, *around.pending[: len(around.pending) - len(state.pending)], target]
-        over_points = [p, *over.pending[:2], target]
+        pushed = len(around.pending) - len(state.pending)
+        around_points = [p, *(self._resolve(q, p[2]) for q in around.pending[:pushed]), target]
+        over_points = [over.position, *(self._resolve(q, p[2]) for q in over.pending[:2]),
+                       target]
         around_energy = self._energy(around_points)
         over_energy = self._energy(over_points)
         _, after_over = self._count_conflicts(over_points[-2:])
@@ -388,14 +481,20 @@ class LegSearch:
     def _expand(self, state: _State) -> list[_State]:
         target = self._resolve(state.pending[0], state.position[2])
         points = self._edge(state.position, target)
+        if points is None and state.pending[0] is not None and target[2] < state.position[2]:
+            # No room to descend to a waypoint made lower down: pass it at this height, as
+            # the paper keeps the fly-over height (its h_p term).
+            target = (target[0], target[1], state.position[2])
+            points = self._edge(state.position, target)
         if points is None:
             return []
         polyline = [state.position, *points]
         found = self._first_conflict(polyline)
         at_cruise = state.position[2] >= self.s.cruise_altitude_m - 1e-6
         if found is None:
-            if self._exact_conflict(polyline):
-                return []
+            exact = self._exact_conflict(polyline)
+            if exact is not None:
+                return self._exact_candidates(state, target, exact)
             energy = self._energy(polyline)
             child = _State(target, state.pending[1:], state.g + energy, state,
                            tuple(points), (), state.last_avoided)
@@ -461,6 +560,26 @@ class LegSearch:
             return None
         return max(self.conflict_counts, key=lambda e: self.conflict_counts[e])
 
+    def shortcut(self, points: Sequence[Point3]) -> list[Point3]:
+        """String-pulling: drop waypoints that a clear straight level segment can skip. The
+        tangent search commits to waypoints one obstacle at a time; skipping the ones that
+        later turned out unnecessary shortens the path and removes the sharp reversals that a
+        turning radius cannot fly."""
+        kept = [points[0]]
+        i = 0
+        while i < len(points) - 1:
+            j = len(points) - 1
+            while j > i + 1:
+                a, b = points[i], points[j]
+                level = all(abs(q[2] - a[2]) < 1e-6 for q in points[i:j + 1])
+                if (level and self._segment_conflict(a, b) is None
+                        and self._exact_conflict([a, b]) is None):
+                    break
+                j -= 1
+            kept.append(points[j])
+            i = j
+        return kept
+
     def _result(self, state: _State) -> SearchResult:
         chain: list[_State] = []
         node: _State | None = state
@@ -474,8 +593,7 @@ class LegSearch:
             points.extend(node.via)
         for node in chain:
             decisions.extend(node.decisions)
-        return SearchResult(tuple(points), tuple(decisions),
-                            state.g + self._landing_energy(state.position[2]))
+        return SearchResult(tuple(self.shortcut(points)), tuple(decisions))
 
 
 def _densify(points: Sequence[Point3], step_m: float) -> np.ndarray:

@@ -164,7 +164,7 @@ class Configuration:
     pitch_rad: float = 0.0
 
 
-class FailureReason(str, enum.Enum):
+class FailureReason(enum.StrEnum):
     """Why a leg could not be planned. Stable names: the service maps them to error codes."""
 
     START_IN_SAFETY_ZONE = "start_in_safety_zone"

@@ -27,7 +27,7 @@ import shapely
 from shapely.geometry import MultiPolygon, Polygon
 from shapely.geometry.base import BaseGeometry
 
-from core.envelope import Envelope, fit_envelope
+from core.envelope import Envelope, fit_envelopes
 from core.model import Building, FloatArray
 from core.verify import PrismSet
 
@@ -80,26 +80,39 @@ def _polygons(geometry: BaseGeometry) -> list[Polygon]:
     return []
 
 
-def _envelopes_for(building: Building, safety_distance_m: float) -> list[tuple[Envelope, Polygon]]:
-    """Envelopes (with the part of the footprint each encloses) for one building."""
-    result: list[tuple[Envelope, Polygon]] = []
-    pending = [(part, 0) for part in _polygons(building.footprint)]
-    while pending:
-        part, depth = pending.pop()
-        piece = Building(part, building.height_m, building.id)
-        envelope = fit_envelope(piece, safety_distance_m)
-        ellipse_area = math.pi * envelope.semi_major_m * envelope.semi_minor_m
-        grown_area = part.convex_hull.buffer(safety_distance_m).area
-        wants_split = (
-            depth < SPLIT_MAX_DEPTH
-            and 2.0 * envelope.semi_major_m > SPLIT_MIN_SIZE_M
-            and ellipse_area > SPLIT_AREA_RATIO * grown_area
-        )
-        halves = _split_footprint(part, envelope) if wants_split else []
-        if len(halves) >= 2:
-            pending.extend((half, depth + 1) for half in halves)
-        else:
-            result.append((envelope, part))
+def _fit_city(buildings: Sequence[Building], safety_distance_m: float
+              ) -> list[tuple[Envelope, Polygon, int]]:
+    """Envelopes for every building (split where one ellipse fits badly), each with the part of
+    the footprint it encloses and the index of its building. Fitted in batches: all parts of
+    one split depth at once."""
+    pending = [(part, index) for index, building in enumerate(buildings)
+               for part in _polygons(building.footprint)]
+    result: list[tuple[Envelope, Polygon, int]] = []
+    r = safety_distance_m
+    for depth in range(SPLIT_MAX_DEPTH + 1):
+        if not pending:
+            break
+        pieces = [Building(part, buildings[index].height_m, buildings[index].id)
+                  for part, index in pending]
+        envelopes = fit_envelopes(pieces, r)
+        hulls = shapely.convex_hull(np.array([part for part, _ in pending], dtype=object))
+        # A convex polygon grown by r has area A + P r + pi r^2.
+        grown_area = shapely.area(hulls) + shapely.length(hulls) * r + math.pi * r * r
+        following: list[tuple[Polygon, int]] = []
+        for (part, index), envelope, grown in zip(pending, envelopes, grown_area.tolist(),
+                                                 strict=True):
+            ellipse_area = math.pi * envelope.semi_major_m * envelope.semi_minor_m
+            wants_split = (
+                depth < SPLIT_MAX_DEPTH
+                and 2.0 * envelope.semi_major_m > SPLIT_MIN_SIZE_M
+                and ellipse_area > SPLIT_AREA_RATIO * grown
+            )
+            halves = _split_footprint(part, envelope) if wants_split else []
+            if len(halves) >= 2:
+                following.extend((half, index) for half in halves)
+            else:
+                result.append((envelope, part, index))
+        pending = following
     return result
 
 
@@ -115,11 +128,10 @@ class EnvelopeLayer:
         envelopes: list[Envelope] = []
         parts: list[Polygon] = []
         owners: list[int] = []
-        for index, building in enumerate(buildings):
-            for envelope, part in _envelopes_for(building, safety_distance_m):
-                envelopes.append(envelope)
-                parts.append(part)
-                owners.append(index)
+        for envelope, part, index in _fit_city(buildings, safety_distance_m):
+            envelopes.append(envelope)
+            parts.append(part)
+            owners.append(index)
         self.envelopes: tuple[Envelope, ...] = tuple(envelopes)
         self.parts: tuple[Polygon, ...] = tuple(parts)
         self.owner = np.asarray(owners, dtype=np.int64)

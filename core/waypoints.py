@@ -124,3 +124,69 @@ def line_crossing(
         return None
     root = math.sqrt(disc)
     return (-qb - root) / (2.0 * qa), (-qb + root) / (2.0 * qa)
+
+
+def polygon_fly_around(
+    hull: list[tuple[float, float]], origin: tuple[float, float], target: tuple[float, float],
+    side: int, min_turn_deg: float = 3.0,
+) -> list[tuple[float, float]] | None:
+    """Waypoints that take a straight path from `origin` to `target` around a convex polygon
+    (counter-clockwise vertices) on one side (+1: pass on the left, as in `fly_around_points`).
+
+    The shortest way round a convex obstacle runs from the origin's tangent vertex along the
+    boundary to the target's tangent vertex; vertices where the boundary hardly turns are
+    dropped. Used for clusters of envelopes too close to pass between, and for the exact zone
+    of a building the leg starts or ends next to. None when either point is inside.
+    """
+    n = len(hull)
+    if n < 3:
+        return None
+    ox, oy = origin
+    tx, ty = target
+    if _inside_convex(hull, ox, oy) or _inside_convex(hull, tx, ty):
+        return None
+    forward = math.atan2(ty - oy, tx - ox)
+    backward = math.atan2(oy - ty, ox - tx)
+    seen_from_origin = [_wrap(math.atan2(y - oy, x - ox) - forward) for x, y in hull]
+    seen_from_target = [_wrap(math.atan2(y - ty, x - tx) - backward) for x, y in hull]
+    if side > 0:
+        first = max(range(n), key=lambda i: seen_from_origin[i])
+        last = min(range(n), key=lambda i: seen_from_target[i])
+        step = -1
+    else:
+        first = min(range(n), key=lambda i: seen_from_origin[i])
+        last = max(range(n), key=lambda i: seen_from_target[i])
+        step = 1
+    chain = [first]
+    i = first
+    while i != last and len(chain) <= n:
+        i = (i + step) % n
+        chain.append(i)
+    points = [hull[k] for k in chain]
+    kept = [points[0]]
+    for k in range(1, len(points) - 1):
+        a, b, c = kept[-1], points[k], points[k + 1]
+        turn = abs(_wrap(math.atan2(c[1] - b[1], c[0] - b[0]) - math.atan2(b[1] - a[1],
+                                                                            b[0] - a[0])))
+        if math.degrees(turn) >= min_turn_deg:
+            kept.append(b)
+    if len(points) > 1:
+        kept.append(points[-1])
+    return kept
+
+
+def _inside_convex(hull: list[tuple[float, float]], x: float, y: float) -> bool:
+    n = len(hull)
+    for k in range(n):
+        (x0, y0), (x1, y1) = hull[k], hull[(k + 1) % n]
+        if (x1 - x0) * (y - y0) - (y1 - y0) * (x - x0) < 0.0:
+            return False
+    return True
+
+
+def ellipse_polygon(ellipse: Ellipse, sides: int = 8) -> list[tuple[float, float]]:
+    """Vertices (counter-clockwise) of a polygon circumscribing the ellipse: the image of a
+    regular polygon circumscribing the unit circle."""
+    radius = 1.0 / math.cos(math.pi / sides)
+    return [ellipse.from_unit(radius * math.cos(2 * math.pi * k / sides),
+                              radius * math.sin(2 * math.pi * k / sides)) for k in range(sides)]

@@ -30,10 +30,9 @@ Order = list[int]
 
 @dataclass
 class _Priced:
-    """A customer order with its plain cost, load and best station-inserted route."""
+    """A customer order with its load and best station-inserted route."""
 
     order: Order
-    plain: float
     load: float
     cost: float
     route: Route
@@ -49,18 +48,16 @@ class RouteSearch:
 
     def price(self, order: Order) -> _Priced | None:
         """Cost with stations of `order`, or None if no station choice makes it feasible."""
-        p = self.problem
-        plain = self.plain(order)
-        load = float(sum(p.demand[c] for c in order))
+        load = float(sum(self.problem.demand[c] for c in order))
         key = tuple(order)
         if key not in self._cache:
             if len(self._cache) > _CACHE_LIMIT:
                 self._cache.clear()
-            self._cache[key] = self._insert(order, load, plain)
+            self._cache[key] = self._insert(order, load, self.plain(order))
         found = self._cache[key]
         if found is None:
             return None
-        return _Priced(order=list(order), plain=plain, load=load, cost=found[0], route=found[1])
+        return _Priced(order=list(order), load=load, cost=found[0], route=found[1])
 
     def _insert(self, order: Order, load: float, plain: float) -> tuple[float, Route] | None:
         p = self.problem
@@ -82,9 +79,7 @@ class RouteSearch:
             prev = node
         return float(total + cost[prev, 0])
 
-    def improve(
-        self, orders: list[Order], deadline: float, kicks: bool = True
-    ) -> list[_Priced]:
+    def improve(self, orders: list[Order], deadline: float) -> list[_Priced]:
         """Local search from `orders` (each must be feasible), then kicks until `deadline`."""
         priced = [self.price(o) for o in orders if o]
         if any(r is None for r in priced):
@@ -93,7 +88,7 @@ class RouteSearch:
         current = self._descend(current, deadline)
         best = current
         best_cost = _total(best)
-        while kicks and time.monotonic() < deadline:
+        while time.monotonic() < deadline:
             trial = self._descend(self._kick(best), deadline)
             if _total(trial) < best_cost - _EPS:
                 best, best_cost = trial, _total(trial)
@@ -101,7 +96,7 @@ class RouteSearch:
 
     def _kick(self, routes: list[_Priced]) -> list[_Priced]:
         """Move a few random customers to random feasible positions."""
-        current = [_Priced(list(r.order), r.plain, r.load, r.cost, r.route) for r in routes]
+        current = [_Priced(list(r.order), r.load, r.cost, r.route) for r in routes]
         customers = [c for r in current for c in r.order]
         for _ in range(min(3, len(customers))):
             c = self.rng.choice(customers)

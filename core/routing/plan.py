@@ -53,15 +53,20 @@ LegPlanner = Callable[[Point3, Point3, ObstacleIndex, Vehicle, PlanningParams, f
                       LegResult | LegFailure]
 
 _SEQUENCING_SHARE = 0.4
-_SEQUENCING_BASE_S = 0.5
+_SEQUENCING_BASE_S = 0.3
 _SEQUENCING_PER_CUSTOMER_S = 0.02
-"""Sequencing gets 0.5 s + 20 ms per customer, at most 40 % of the budget: enough for the
+"""Sequencing gets 0.3 s + 20 ms per customer, at most 40 % of the budget: enough for the
 engine to converge on service-sized jobs, while real legs, which cost far more, get the rest."""
 
 _BLOCKED_FACTOR = 1e3
 """An arc whose leg cannot be flown costs this many battery limits: never feasible."""
 
-_ZONE_REASONS = (FailureReason.START_IN_SAFETY_ZONE, FailureReason.GOAL_IN_SAFETY_ZONE)
+_WALLED_AFTER = 3
+"""Failed legs (and no flown one) after which a customer is judged walled in."""
+
+_TOLERANCE = 1e-9
+"""Relative slack on the battery limit for floating-point sums: the estimate built from a
+real leg reproduces its energy only up to rounding."""
 
 
 def plan_deliveries(
@@ -99,6 +104,7 @@ class _Planner:
         self.fixed, self.per_kg = estimate_matrices(self.xy, vehicle, params)
         self.legs: dict[tuple[int, int, float], LegResult | LegFailure] = {}
         self.unserved: dict[int, Unserved] = {}
+        self.flown: set[tuple[int, int]] = set()
 
     # -- the engine's view -------------------------------------------------------------
     def problem(self) -> RoutingProblem:
@@ -117,6 +123,7 @@ class _Planner:
     def learn(self, i: int, j: int, payload: float, leg: LegResult | LegFailure) -> None:
         """Put what a planned leg taught into the estimate matrices."""
         if isinstance(leg, LegResult):
+            self.flown.add((i, j))
             per_kg = leg.energy_wh / self.vehicle.mass_kg(payload)
             self.fixed[i, j] = per_kg * self.vehicle.mass_kg(0.0)
             self.per_kg[i, j] = per_kg
@@ -128,8 +135,25 @@ class _Planner:
             self.fixed[node, :] = self.fixed[:, node] = _BLOCKED_FACTOR * self.limit
             self.fixed[node, node] = 0.0
         else:
-            self.fixed[i, j] = _BLOCKED_FACTOR * self.limit
-            self.per_kg[i, j] = 0.0
+            self._give_up_if_walled(i)
+            self._give_up_if_walled(j)
+            # The way back is very likely blocked too (same buildings, same take-off and
+            # landing): assume so until it has been flown, which spares a costly failed leg.
+            for a, b in ((i, j), (j, i)):
+                if (a, b) not in self.flown:
+                    self.fixed[a, b] = _BLOCKED_FACTOR * self.limit
+                    self.per_kg[a, b] = 0.0
+
+    def _give_up_if_walled(self, node: int) -> None:
+        """A customer no leg reaches or leaves from _WALLED_AFTER places, while none has, is
+        walled in: drop it rather than let the repair try every other neighbour."""
+        if not 1 <= node <= self.num_customers or any(node in arc for arc in self.flown):
+            return
+        failed = {(i, j) for (i, j, _), leg in self.legs.items()
+                  if node in (i, j) and isinstance(leg, LegFailure)}
+        if len(failed) >= _WALLED_AFTER:
+            self._drop(node, NO_LEG, f"no leg to or from it could be planned from "
+                       f"{len(failed)} places")
 
     def _zone_node(self, i: int, j: int, leg: LegFailure) -> int | None:
         if leg.reason == FailureReason.START_IN_SAFETY_ZONE:
@@ -168,7 +192,7 @@ class _Planner:
             if isinstance(leg, LegFailure):
                 return False
             used += leg.energy_wh
-            ok = ok and used <= self.limit
+            ok = ok and used <= self.limit * (1 + _TOLERANCE)
             if problem.is_charge_node(b):
                 used = 0.0
             else:
@@ -184,9 +208,12 @@ class _Planner:
             self._drop(item.node, item.reason, item.message)
         orders = [seg for route in first.routes for seg in _segments(route, self.num_customers)]
         while True:
+            progress = len(self.legs) + len(self.unserved)
             routes, settled = self._repair(orders)
             if settled:
                 return self._plan(routes)
+            if len(self.legs) + len(self.unserved) == progress:
+                raise AssertionError("repair made no progress: a bug")
             orders = [list(_customers(r, self.num_customers)) for r in routes]
 
     def _repair(self, orders: list[list[int]]) -> tuple[list[Route], bool]:
@@ -247,7 +274,7 @@ class _Planner:
             legs.append(leg)
             clock += leg.duration_s
             used += leg.energy_wh
-            if used > self.limit * (1 + 1e-9):
+            if used > self.limit * (1 + _TOLERANCE):
                 raise AssertionError(f"route {route} breaks the battery limit: a bug")
             stops.append(self._stop(b, clock, used, payload))
             if problem.is_charge_node(b):

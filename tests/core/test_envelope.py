@@ -8,7 +8,9 @@ true margin).
 
 from __future__ import annotations
 
+import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -18,7 +20,7 @@ from hypothesis import strategies as st
 from shapely import affinity
 from shapely.geometry import MultiPolygon, Polygon
 
-from core.envelope import Envelope, fit_envelope
+from core.envelope import Envelope, fit_envelope, fit_envelopes
 from core.model import Building
 
 
@@ -43,13 +45,17 @@ def _margin(e: Envelope, footprint: Polygon | MultiPolygon) -> float:
 
 def _assert_encloses(footprint: Polygon | MultiPolygon, r: float) -> Envelope:
     e = fit_envelope(Building(footprint, 30.0, "t"), r)
+    _check_envelope(e, footprint, r)
+    return e
+
+
+def _check_envelope(e: Envelope, footprint: Polygon | MultiPolygon, r: float) -> None:
     assert e.semi_major_m >= e.semi_minor_m > 0
     assert -math.pi / 2 < e.angle_rad <= math.pi / 2
     grown = footprint.buffer(r, quad_segs=64)
     boundary = shapely.get_coordinates(shapely.segmentize(grown.boundary, r / 8))
     assert e.contains_xy(boundary[:, 0], boundary[:, 1]).all()
     assert _margin(e, footprint) >= r * (1 - 1e-9)
-    return e
 
 
 # --- footprint strategies -------------------------------------------------------------------
@@ -212,3 +218,104 @@ def test_rejects_bad_safety_distance() -> None:
     for bad in (0.0, -1.0, math.inf, math.nan):
         with pytest.raises(ValueError):
             fit_envelope(building, bad)
+
+
+# --- batches ----------------------------------------------------------------------------------
+
+
+@st.composite
+def cylinders(draw: st.DrawFn) -> Polygon:
+    circle = shapely.Point(0, 0).buffer(draw(st.floats(1.0, 60.0)),
+                                        quad_segs=draw(st.integers(2, 32)))
+    assert isinstance(circle, Polygon)
+    return _place(draw, circle)
+
+
+@st.composite
+def slivers(draw: st.DrawFn) -> Polygon:
+    length = draw(st.floats(1.0, 300.0))
+    return _place(draw, shapely.box(0.0, 0.0, length, length * draw(st.floats(1e-5, 1e-2))))
+
+
+@st.composite
+def city_footprints(draw: st.DrawFn) -> Polygon | MultiPolygon:
+    """Any footprint, moved to city-scale coordinates (about 1e5 m from the origin)."""
+    footprint = draw(st.one_of(footprints, cylinders(), slivers()))
+    if draw(st.booleans()):
+        footprint = affinity.translate(footprint, draw(st.floats(-2e5, 2e5)),
+                                       draw(st.floats(-2e5, 2e5)))
+    assert isinstance(footprint, (Polygon, MultiPolygon))
+    return footprint
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(batch=st.lists(city_footprints(), min_size=1, max_size=12), r=safety)
+def test_batch_encloses_every_grown_footprint_and_equals_single_fits(
+        batch: list[Polygon | MultiPolygon], r: float) -> None:
+    buildings = [Building(f, 10.0 + i, f"b{i}") for i, f in enumerate(batch)]
+    envelopes = fit_envelopes(buildings, r)
+    assert [e.building_id for e in envelopes] == [b.id for b in buildings]
+    assert [e.roof_m for e in envelopes] == [b.height_m for b in buildings]
+    for envelope, footprint in zip(envelopes, batch, strict=True):
+        _check_envelope(envelope, footprint, r)
+    # A building's envelope depends on it alone, to the last bit.
+    assert envelopes == [fit_envelope(b, r) for b in buildings]
+    assert fit_envelopes(buildings[::-1], r) == envelopes[::-1]
+
+
+def test_empty_batch_and_bad_safety_distance() -> None:
+    assert fit_envelopes([], 5.0) == []
+    for bad in (0.0, -1.0, math.inf, math.nan):
+        with pytest.raises(ValueError):
+            fit_envelopes([], bad)
+
+
+def test_batch_larger_than_a_chunk() -> None:
+    """Batches are fitted in chunks; the result must not depend on where they are cut."""
+    boxes = [affinity.rotate(shapely.box(0, 0, 10 + i % 37, 5 + i % 11), i, origin=(0, 0))
+             for i in range(5000)]
+    buildings = [Building(b, 20.0, str(i)) for i, b in enumerate(boxes)]
+    envelopes = fit_envelopes(buildings, 3.0)
+    for i in (0, 2047, 2048, 4095, 4096, 4999):
+        assert envelopes[i] == fit_envelope(buildings[i], 3.0)
+
+
+# --- real city --------------------------------------------------------------------------------
+
+TOKYO = Path(__file__).resolve().parents[2].parent / "shared" / "data" / \
+    "tokyo-marunouchi-buildings.geojson"
+
+
+def _tokyo_footprints() -> list[Polygon | MultiPolygon]:
+    """Marunouchi's outlines in local metres (equirectangular about the mean vertex), invalid
+    ones repaired with make_valid and kept if still polygonal."""
+    features = json.loads(TOKYO.read_text())["features"]
+    shapes = np.array([shapely.geometry.shape(f["geometry"]) for f in features])
+    lon0, lat0 = shapely.get_coordinates(shapes).mean(axis=0)
+    metres = math.radians(1.0) * 6_371_008.8
+    shapes = shapely.transform(shapes, lambda c: np.column_stack((
+        (c[:, 0] - lon0) * metres * math.cos(math.radians(lat0)), (c[:, 1] - lat0) * metres)))
+    invalid = ~shapely.is_valid(shapes)
+    shapes[invalid] = shapely.make_valid(shapes[invalid])
+    return [s for s in shapes if isinstance(s, (Polygon, MultiPolygon)) and s.area > 0]
+
+
+@pytest.mark.skipif(not TOKYO.exists(), reason="../shared/data is absent")
+def test_tokyo_marunouchi_envelopes_enclose_grown_footprints() -> None:
+    """Every building: the vertices of its footprint buffered by r = 5 m (on the true grown
+    boundary) are inside its envelope; a sample of 500 gets the full checks above."""
+    r = 5.0
+    footprints = _tokyo_footprints()
+    assert len(footprints) > 9000
+    envelopes = fit_envelopes([Building(f, 20.0, str(i)) for i, f in enumerate(footprints)], r)
+    grown = shapely.buffer(np.array(footprints, dtype=object), r, quad_segs=8)
+    points, owner = shapely.get_coordinates(shapely.boundary(grown), return_index=True)
+    field = np.array([[e.center_x_m, e.center_y_m, e.semi_major_m, e.semi_minor_m,
+                       math.cos(e.angle_rad), math.sin(e.angle_rad)] for e in envelopes])
+    cx, cy, a, b, cos_a, sin_a = field[owner].T
+    dx, dy = points[:, 0] - cx, points[:, 1] - cy
+    level = ((dx * cos_a + dy * sin_a) / a) ** 2 + ((dy * cos_a - dx * sin_a) / b) ** 2
+    assert level.max() <= 1.0
+    sample = np.random.default_rng(7).choice(len(footprints), 500, replace=False)
+    for i in sample:
+        _check_envelope(envelopes[i], footprints[i], r)

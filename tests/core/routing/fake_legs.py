@@ -24,10 +24,12 @@ from core.model import (
 @dataclass
 class FakeLegPlanner:
     """Flies up to cruise altitude, through a side waypoint `detour` times the half-length
-    off the straight line, and down. Starting or ending within `zones` (x, y, radius) fails."""
+    off the straight line, and down. Starting or ending within `zones` (x, y, radius) fails
+    as a safety-zone violation, within `walled` (a courtyard no leg gets out of) as blocked."""
 
     detour: float = 0.3
     zones: tuple[tuple[float, float, float], ...] = ()
+    walled: tuple[tuple[float, float, float], ...] = ()
     calls: list[tuple[tuple[float, ...], tuple[float, ...], float]] = field(default_factory=list)
 
     def __call__(self, start: tuple[float, float, float], goal: tuple[float, float, float],
@@ -40,6 +42,9 @@ class FakeLegPlanner:
                     reason = (FailureReason.START_IN_SAFETY_ZONE if name == "start"
                               else FailureReason.GOAL_IN_SAFETY_ZONE)
                     return LegFailure(reason, f"{name} inside a safety zone", "b1")
+        for x, y, r in self.walled:
+            if any(math.hypot(p[0] - x, p[1] - y) < r for p in (start, goal)):
+                return LegFailure(FailureReason.BLOCKED, "walled in", "b2")
         z = params.cruise_altitude_m
         sx, sy, gx, gy = start[0], start[1], goal[0], goal[1]
         half = math.hypot(gx - sx, gy - sy) / 2

@@ -83,13 +83,14 @@ def test_reasons_for_unserved_customers() -> None:
         Customer("heavy", 200.0, 0.0, 9.0),
         Customer("far", 50_000.0, 0.0, 1.0),
         Customer("zone", 0.0, 300.0, 1.0),
+        Customer("walled", 0.0, -300.0, 1.0),
     ), stations=(ChargingStation("s", -300.0, 0.0),))
-    fake = FakeLegPlanner(zones=((0.0, 300.0, 20.0),))
+    fake = FakeLegPlanner(zones=((0.0, 300.0, 20.0),), walled=((0.0, -300.0, 20.0),))
     plan = plan_deliveries(job, None, VEHICLE, PARAMS, RoutingOptions(time_budget_s=3.0),
                            leg_planner=fake)
     reasons = {u.customer_id: u.reason for u in plan.unserved}
     assert reasons == {"heavy": "payload_too_heavy", "far": "unreachable",
-                       "zone": "in_safety_zone"}
+                       "zone": "in_safety_zone", "walled": "no_leg"}
     assert [s.id for t in plan.trips for s in t.stops if s.kind == "customer"] == ["ok"]
     _verify(job, plan, VEHICLE, VEHICLE.battery_wh)
 

@@ -1,0 +1,144 @@
+"""A fallback for the waypoint search: shortest level path on a visibility graph.
+
+The paper's tangent-guided search reasons about one obstacle at a time; in a dense city it can
+box itself in (every fly-around point of a building falls inside a neighbour, or the goal
+sits in a gap between two towers taller than the ceiling). When it fails, the leg is searched
+again on a graph whose nodes are the corners of polygons circumscribing every nearby envelope
+(grown by the search margin) at the cruise altitude, with lazy A*: edges are assumed free and
+checked only when the search wants to use them, so only the edges near the shortest path cost
+anything. What this graph cannot connect has, at that altitude, no way round at all.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+
+import numpy as np
+
+from core.obstacles import EnvelopeLayer
+from core.waypoints import Ellipse, ellipse_polygon
+
+Point2 = tuple[float, float]
+
+POLYGON_SIDES = 8
+CORRIDOR_MIN_M = 300.0
+"""Envelopes within this distance (or half the leg's length, if more) of the straight line's
+bounding box take part."""
+REPARENT_TRIES = 24
+"""How many alternative predecessors a node whose edge proved blocked may try."""
+
+
+def shortest_level_path(
+    layer: EnvelopeLayer,
+    start: Point2,
+    goal: Point2,
+    altitude_m: float,
+    grow_m: float,
+    hard_grow_m: float,
+    top_margin_m: float,
+    clearance_m: float,
+    skip: frozenset[int],
+    deadline: float,
+) -> list[Point2] | None:
+    """The shortest polyline from `start` to `goal` at `altitude_m` that enters no grown
+    envelope (those in `skip` aside), or None when there is none or time runs out."""
+    nodes = _nodes(layer, start, goal, altitude_m, grow_m, hard_grow_m, top_margin_m,
+                   clearance_m, skip)
+    xy = np.asarray(nodes, dtype=float)
+    n = len(xy)
+    goal_index = 1
+    g = np.full(n, np.inf)
+    parent = np.full(n, -1, dtype=np.int64)
+    verified = np.zeros(n, dtype=bool)
+    closed = np.zeros(n, dtype=bool)
+    heuristic = np.hypot(xy[:, 0] - xy[goal_index, 0], xy[:, 1] - xy[goal_index, 1])
+    g[0] = 0.0
+    verified[0] = True
+    blocked: set[tuple[int, int]] = set()
+
+    def free(a: int, b: int) -> bool:
+        if (a, b) in blocked:
+            return False
+        p0 = (xy[a, 0], xy[a, 1], altitude_m)
+        p1 = (xy[b, 0], xy[b, 1], altitude_m)
+        hit = layer.first_segment_conflict(p0, p1, grow_m, top_margin_m, skip=skip)
+        if hit is not None and (hit.entry_t <= 1e-9 or hit.exit_t >= 1.0 - 1e-9):
+            # An end inside a grown ellipse (a node in a neighbour's margin): hold that
+            # envelope to the hard margin only.
+            hit = layer.first_segment_conflict(p0, p1, hard_grow_m, top_margin_m, skip=skip)
+        if hit is None:
+            return True
+        blocked.add((a, b))
+        return False
+
+    while True:
+        if time.perf_counter() > deadline:
+            return None
+        f = np.where(closed, np.inf, g + heuristic)
+        v = int(np.argmin(f))
+        if not math.isfinite(f[v]):
+            return None
+        if not verified[v]:
+            if free(int(parent[v]), v):
+                verified[v] = True
+            else:
+                _reparent(v, xy, g, parent, verified, closed, free)
+                continue
+        closed[v] = True
+        if v == goal_index:
+            break
+        step = np.hypot(xy[:, 0] - xy[v, 0], xy[:, 1] - xy[v, 1])
+        better = (~closed) & (g[v] + step < g - 1e-9)
+        g[better] = g[v] + step[better]
+        parent[better] = v
+        verified[better] = False
+    path = [goal_index]
+    while path[-1] != 0:
+        path.append(int(parent[path[-1]]))
+    return [(float(xy[i, 0]), float(xy[i, 1])) for i in reversed(path)]
+
+
+def _reparent(v: int, xy: np.ndarray, g: np.ndarray, parent: np.ndarray, verified: np.ndarray,
+              closed: np.ndarray, free: object) -> None:
+    """Give node v the best closed predecessor whose edge is free, or drop it for now."""
+    candidates = np.flatnonzero(closed)
+    cost = g[candidates] + np.hypot(xy[candidates, 0] - xy[v, 0], xy[candidates, 1] - xy[v, 1])
+    for k in np.argsort(cost)[:REPARENT_TRIES]:
+        u = int(candidates[k])
+        if free(u, v):  # type: ignore[operator]
+            g[v] = cost[k]
+            parent[v] = u
+            verified[v] = True
+            return
+    g[v] = np.inf
+    parent[v] = -1
+
+
+def _nodes(layer: EnvelopeLayer, start: Point2, goal: Point2, altitude_m: float, grow_m: float,
+           hard_grow_m: float, top_margin_m: float, clearance_m: float,
+           skip: frozenset[int]) -> list[Point2]:
+    """Start, goal, then the free corners of polygons round the envelopes near the leg."""
+    reach = max(CORRIDOR_MIN_M, 0.5 * math.dist(start, goal))
+    lo_x, hi_x = min(start[0], goal[0]) - reach, max(start[0], goal[0]) + reach
+    lo_y, hi_y = min(start[1], goal[1]) - reach, max(start[1], goal[1]) + reach
+    near = ((layer.cx > lo_x) & (layer.cx < hi_x) & (layer.cy > lo_y) & (layer.cy < hi_y)
+            & (layer.top + top_margin_m > altitude_m))
+    nodes: list[Point2] = [start, goal]
+    for e in np.flatnonzero(near).tolist():
+        if e in skip:
+            continue
+        ellipse = Ellipse(float(layer.cx[e]), float(layer.cy[e]),
+                          float(layer.a[e]) + grow_m + clearance_m,
+                          float(layer.b[e]) + grow_m + clearance_m,
+                          float(layer.cos[e]), float(layer.sin[e]))
+        for corner in ellipse_polygon(ellipse, POLYGON_SIDES):
+            if not layer.containing((*corner, altitude_m), hard_grow_m, top_margin_m):
+                nodes.append(corner)
+    return nodes
+
+
+def as_points(path: Sequence[Point2], altitude_m: float) -> list[tuple[float, float, float]]:
+    """The path's corners at the altitude, in 3D."""
+    return [(x, y, altitude_m) for x, y in path]

@@ -1,0 +1,92 @@
+"""Charging stations: replace the set, read it back, and refuse bad points."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import pytest
+from fastapi.testclient import TestClient
+
+from tests.app.helpers import assert_problem, collection, lonlat, new_city
+
+
+def _station(station_id: Any, coordinates: Any, **properties: Any) -> dict[str, Any]:
+    return {
+        "type": "Feature",
+        "id": station_id,
+        "properties": properties,
+        "geometry": {"type": "Point", "coordinates": coordinates},
+    }
+
+
+def test_replace_and_list(client: TestClient) -> None:
+    city_id = new_city(client)
+    url = f"/v1/cities/{city_id}/charging-stations"
+    document = collection(
+        _station("s1", lonlat(0, 0), name="One"),
+        _station("s2", lonlat(100, 0)),
+        _station(7, lonlat(0, 100)),
+    )
+    assert client.put(url, json=document).json()["station_count"] == 3
+    page = client.get(url, params={"limit": 2})
+    assert page.headers["content-type"].startswith("application/geo+json")
+    body = page.json()
+    assert body["altitude_reference"] == "AGL"
+    assert [f["properties"]["id"] for f in body["features"]] == ["s1", "s2"]
+    assert body["features"][0]["properties"]["name"] == "One"
+    rest = client.get(url, params={"cursor": body["next_cursor"]}).json()
+    assert [f["id"] for f in rest["features"]] == ["7"]
+    client.put(url, json=collection(_station("s9", lonlat(5, 5))))
+    assert [f["id"] for f in client.get(url).json()["features"]] == ["s9"]
+
+
+@pytest.mark.parametrize(
+    ("reason", "feature"),
+    [
+        (
+            "unsupported_geometry_type",
+            {
+                "type": "Feature",
+                "geometry": {"type": "Polygon", "coordinates": []},
+                "properties": {},
+            },
+        ),
+        ("invalid_coordinates", _station("x", [24.9])),
+        ("invalid_coordinates", _station("x", ["24.9", 60.1])),
+        ("invalid_coordinates", _station("x", [True, 60.1])),
+        ("coordinates_out_of_range", _station("x", [24.9, 91])),
+        ("station_not_on_ground", _station("x", [24.9, 60.1, 30])),
+        ("invalid_id", _station(["x"], [24.9, 60.1])),
+        ("invalid_name", _station("x", [24.9, 60.1], name=5)),
+        ("duplicate_id", _station("s1", [24.9, 60.1])),
+        ("not_a_feature", {"type": "Point", "coordinates": [24.9, 60.1]}),
+    ],
+)
+def test_bad_station_stores_nothing(
+    client: TestClient, reason: str, feature: dict[str, Any]
+) -> None:
+    city_id = new_city(client)
+    url = f"/v1/cities/{city_id}/charging-stations"
+    client.put(url, json=collection(_station("s0", lonlat(0, 0))))
+    body = assert_problem(
+        client.put(url, json=collection(_station("s1", lonlat(1, 1)), feature)),
+        422,
+        "invalid_features",
+    )
+    assert [(e["index"], e["reason"]) for e in body["errors"]] == [(1, reason)]
+    assert [f["id"] for f in client.get(url).json()["features"]] == ["s0"]
+
+
+def test_bad_documents(client: TestClient) -> None:
+    city_id = new_city(client)
+    url = f"/v1/cities/{city_id}/charging-stations"
+    assert_problem(client.put(url, json={"type": "Feature"}), 422, "invalid_geojson")
+    assert_problem(
+        client.put(url, content=b"[", headers={"content-type": "application/json"}),
+        400,
+        "malformed_json",
+    )
+    assert_problem(
+        client.put("/v1/cities/none/charging-stations", json=collection()), 404, "city_not_found"
+    )
+    assert_problem(client.get("/v1/cities/none/charging-stations"), 404, "city_not_found")

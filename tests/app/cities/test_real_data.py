@@ -1,0 +1,108 @@
+"""Uploads of the real Tokyo (PLATEAU) and Helsinki (OSM) exports from ../shared/data/, with
+the height options each needs, then a path planned in each. Skipped where the data is absent."""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+from typing import Any
+
+import pytest
+from fastapi.testclient import TestClient
+
+from tests.app.helpers import new_city
+
+DATA = Path(__file__).resolve().parents[3].parent / "shared" / "data"
+
+
+def _document(name: str) -> Any:
+    path = DATA / name
+    if not path.exists():
+        pytest.skip(f"{path} is absent")
+    return json.loads(path.read_bytes())
+
+
+def _path(client: TestClient, city_id: str, start: list[float], goal: list[float]) -> Any:
+    vehicle_id = client.post("/v1/vehicles", json={}).json()["id"]
+    return client.post(
+        "/v1/paths",
+        json={
+            "city_id": city_id,
+            "vehicle_id": vehicle_id,
+            "start": start,
+            "goal": goal,
+            "payload_kg": 1.0,
+        },
+    )
+
+
+@pytest.mark.slow
+def test_tokyo_marunouchi_upload(cold_client: TestClient) -> None:
+    client = cold_client
+    document = _document("tokyo-marunouchi-buildings.geojson")
+    city_id = new_city(client)
+    strict = client.put(
+        f"/v1/cities/{city_id}/buildings",
+        json=document,
+        params={"height_property": "measuredHeight", "id_property": "plateau_building_id"},
+    )
+    assert strict.status_code == 422
+    reasons = {error["reason"] for error in strict.json()["errors"]}
+    assert reasons == {"missing_height"} and len(strict.json()["errors"]) == 5
+    began = time.perf_counter()
+    response = client.put(
+        f"/v1/cities/{city_id}/buildings",
+        json=document,
+        params={
+            "height_property": "measuredHeight",
+            "default_height_m": 10,
+            "id_property": "plateau_building_id",
+        },
+    )
+    elapsed = time.perf_counter() - began
+    assert response.status_code == 200, response.text
+    assert response.json()["building_count"] == 9213
+    assert elapsed < 20
+    page = client.get(f"/v1/cities/{city_id}/buildings", params={"limit": 3}).json()
+    assert [f["id"] for f in page["features"]] == [
+        feature["properties"]["plateau_building_id"] for feature in document["features"][:3]
+    ]
+
+
+def test_helsinki_buildings_and_stations(client: TestClient) -> None:
+    document = _document("helsinki-buildings.geojson")
+    city_id = new_city(client)
+    response = client.put(
+        f"/v1/cities/{city_id}/buildings",
+        json=document,
+        params={
+            "height_property": "height_m",
+            "levels_property": "levels",
+            "default_height_m": 12,
+            "id_property": "osm_id",
+        },
+    )
+    assert response.status_code == 200, response.text
+    assert response.json()["building_count"] == 572
+    sources: dict[str, int] = {}
+    cursor = None
+    while True:
+        params: dict[str, Any] = {"limit": 1000}
+        if cursor:
+            params["cursor"] = cursor
+        page = client.get(f"/v1/cities/{city_id}/buildings", params=params).json()
+        for feature in page["features"]:
+            source = feature["properties"]["height_source"]
+            sources[source] = sources.get(source, 0) + 1
+        cursor = page["next_cursor"]
+        if cursor is None:
+            break
+    assert sources == {"property": 34, "levels": 232, "default": 306}
+    stations = client.put(
+        f"/v1/cities/{city_id}/charging-stations",
+        json=_document("helsinki-charging-stations.geojson"),
+    )
+    assert stations.status_code == 200 and stations.json()["station_count"] == 4
+    path = _path(client, city_id, [24.9445459, 60.176438], [24.9406092, 60.1746928])
+    assert path.status_code == 200, path.text

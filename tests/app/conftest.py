@@ -1,0 +1,104 @@
+"""Fixtures: the app in-process on SQLite and, when PLANNER_TEST_POSTGRES_URL is set, on the
+real PostgreSQL. Each backend is migrated once per test session (per xdist worker: SQLite in
+the worker's temporary directory, PostgreSQL in a schema of its own); each test gets a fresh app
+and leaves the tables empty behind it."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable, Iterator
+from contextlib import ExitStack
+from typing import Any
+
+import pytest
+from fastapi.testclient import TestClient
+from sqlalchemy import Engine, delete, text
+
+from app.db.engine import build_engine
+from app.db.migrate import upgrade_to_head
+from app.db.models import Base
+from app.factory import create_app
+from app.settings import Settings
+
+POSTGRES_URL = os.environ.get("PLANNER_TEST_POSTGRES_URL")
+
+BACKENDS = ["sqlite", pytest.param("postgres", marks=pytest.mark.postgres)]
+
+
+@pytest.fixture(scope="session")
+def sqlite_settings(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Settings]:
+    path = tmp_path_factory.mktemp("db") / "planner.db"
+    settings = Settings(database_url=f"sqlite:///{path}", migrate_on_startup=False)
+    yield from _migrated(settings)
+
+
+@pytest.fixture(scope="session")
+def postgres_settings(worker_id: str) -> Iterator[Settings]:
+    if not POSTGRES_URL:
+        pytest.skip("PLANNER_TEST_POSTGRES_URL is not set")
+    schema = f"test_{worker_id}_{os.getpid()}"
+    admin = build_engine(Settings(database_url=POSTGRES_URL))
+    with admin.begin() as connection:
+        connection.execute(text(f'DROP SCHEMA IF EXISTS "{schema}" CASCADE'))
+        connection.execute(text(f'CREATE SCHEMA "{schema}"'))
+    settings = Settings(database_url=POSTGRES_URL, database_schema=schema, migrate_on_startup=False)
+    try:
+        yield from _migrated(settings)
+    finally:
+        with admin.begin() as connection:
+            connection.execute(text(f'DROP SCHEMA IF EXISTS "{schema}" CASCADE'))
+        admin.dispose()
+
+
+def _migrated(settings: Settings) -> Iterator[Settings]:
+    engine = build_engine(settings)
+    upgrade_to_head(engine)
+    try:
+        yield settings
+    finally:
+        engine.dispose()
+
+
+@pytest.fixture(params=BACKENDS)
+def settings(request: pytest.FixtureRequest) -> Settings:
+    fixture = "sqlite_settings" if request.param == "sqlite" else "postgres_settings"
+    base: Settings = request.getfixturevalue(fixture)
+    return base.model_copy()
+
+
+@pytest.fixture
+def client(settings: Settings) -> Iterator[TestClient]:
+    yield from _client(settings)
+
+
+@pytest.fixture
+def cold_client(settings: Settings) -> Iterator[TestClient]:
+    """A client whose uploads do not build obstacle indexes (for upload-only tests of large
+    cities, whose envelopes take long to build)."""
+    yield from _client(settings.model_copy(update={"warm_index_on_upload": False}))
+
+
+@pytest.fixture
+def make_client(settings: Settings) -> Iterator[Callable[..., TestClient]]:
+    """Clients of apps with some settings changed: `make_client(max_deliveries_per_plan=2)`."""
+    with ExitStack() as stack:
+
+        def make(**overrides: Any) -> TestClient:
+            clients = _client(settings.model_copy(update=overrides))
+            stack.callback(lambda: next(clients, None))
+            return next(clients)
+
+        yield make
+
+
+def _client(settings: Settings) -> Iterator[TestClient]:
+    app = create_app(settings)
+    with TestClient(app, raise_server_exceptions=False) as test_client:
+        yield test_client
+        _empty_tables(app.state.resources.engine)
+
+
+def _empty_tables(engine: Engine) -> None:
+    with engine.begin() as connection:
+        for table in reversed(Base.metadata.sorted_tables):
+            connection.execute(delete(table))

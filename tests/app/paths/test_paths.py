@@ -1,0 +1,165 @@
+"""POST /v1/paths: a verified leg as GeoJSON, and each way a request can be refused."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pytest
+from fastapi.testclient import TestClient
+
+from tests.app.helpers import (
+    assert_problem,
+    city_with_buildings,
+    grid_city,
+    lonlat,
+    min_clearance_m,
+    new_city,
+    to_local,
+)
+
+
+@pytest.fixture
+def city(client: TestClient) -> dict[str, Any]:
+    document = grid_city(count=3, spacing_m=100, height=40)
+    city_id = city_with_buildings(client, document)
+    vehicle_id = client.post("/v1/vehicles", json={"name": "d"}).json()["id"]
+    return {"city_id": city_id, "vehicle_id": vehicle_id, "document": document}
+
+
+def _request(city: dict[str, Any], **changes: Any) -> dict[str, Any]:
+    body = {
+        "city_id": city["city_id"],
+        "vehicle_id": city["vehicle_id"],
+        "start": lonlat(-160, -160),
+        "goal": lonlat(160, 150),
+        "payload_kg": 2.0,
+    }
+    body.update(changes)
+    return {key: value for key, value in body.items() if value is not None}
+
+
+def test_path_is_a_verified_line_string(client: TestClient, city: dict[str, Any]) -> None:
+    response = client.post("/v1/paths", json=_request(city))
+    assert response.status_code == 200, response.text
+    assert response.headers["content-type"].startswith("application/geo+json")
+    feature = response.json()
+    assert feature["type"] == "Feature" and feature["altitude_reference"] == "AGL"
+    coordinates = feature["geometry"]["coordinates"]
+    assert feature["geometry"]["type"] == "LineString"
+    assert all(len(position) == 3 for position in coordinates)
+    local = to_local(coordinates)
+    steps = np.linalg.norm(np.diff(local, axis=0), axis=1)
+    assert steps.max() <= 2.0 + 1e-3
+    assert coordinates[0][2] == 0.0 and coordinates[-1][2] == 0.0
+    np.testing.assert_allclose(local[0, :2], to_local([[*lonlat(-160, -160), 0]])[0, :2], atol=0.01)
+    properties = feature["properties"]
+    assert properties["city_version"] == 1
+    assert properties["length_m"] == pytest.approx(steps.sum(), rel=0.01)
+    assert properties["energy_wh"] > 0 and properties["duration_s"] > 0
+    assert isinstance(properties["decisions"], list)
+    assert min_clearance_m(coordinates, city["document"]) >= 5.0 - 0.01
+
+
+def test_start_in_the_air_and_inline_vehicle(client: TestClient, city: dict[str, Any]) -> None:
+    body = _request(
+        city, vehicle_id=None, vehicle={"battery_wh": 800}, start=[*lonlat(-160, -160), 30.0]
+    )
+    response = client.post("/v1/paths", json=body)
+    assert response.status_code == 200, response.text
+    assert response.json()["geometry"]["coordinates"][0][2] == pytest.approx(30.0)
+
+
+def test_start_and_goal_inside_buildings(client: TestClient, city: dict[str, Any]) -> None:
+    inside = lonlat(0, 0)
+    body = assert_problem(
+        client.post("/v1/paths", json=_request(city, start=inside)), 422, "start_in_safety_zone"
+    )
+    assert body["errors"][0]["id"] == "b11"
+    assert_problem(
+        client.post("/v1/paths", json=_request(city, goal=lonlat(-100, 17))),
+        422,
+        "goal_in_safety_zone",
+    )
+
+
+def test_above_the_ceiling(client: TestClient, city: dict[str, Any]) -> None:
+    body = _request(city, start=[*lonlat(-160, -160), 500.0])
+    assert_problem(client.post("/v1/paths", json=body), 422, "above_max_altitude")
+
+
+@pytest.mark.parametrize(
+    "changes",
+    [
+        {"vehicle": {"battery_wh": 100}},
+        {"vehicle_id": None},
+        {"start": [200.0, 0.0]},
+        {"start": [0.0, 95.0]},
+        {"start": [24.9]},
+        {"start": [24.9, 60.1, -5.0]},
+        {"start": [24.9, 60.1, 1.0, 2.0]},
+        {"start": "here"},
+        {"payload_kg": -1},
+        {"payload_kg": 1e6},
+        {"options": {"safety_distance_m": 0}},
+        {"options": {"cruise_altitude_m": 100, "max_altitude_m": 50}},
+        {"options": {"unknown": 1}},
+    ],
+)
+def test_invalid_requests(
+    client: TestClient, city: dict[str, Any], changes: dict[str, Any]
+) -> None:
+    body = _request(city)
+    body.update(changes)
+    body = {key: value for key, value in body.items() if value is not None}
+    assert_problem(client.post("/v1/paths", json=body), 422, "validation_error")
+
+
+def test_nan_position(client: TestClient, city: dict[str, Any]) -> None:
+    raw = (
+        f'{{"city_id": "{city["city_id"]}", "vehicle_id": "{city["vehicle_id"]}", '
+        '"start": [NaN, 60.1], "goal": [24.9, 60.1]}'
+    ).encode()
+    response = client.post("/v1/paths", content=raw, headers={"content-type": "application/json"})
+    assert_problem(response, 422, "validation_error")
+
+
+def test_payload_over_capacity(client: TestClient, city: dict[str, Any]) -> None:
+    assert_problem(
+        client.post("/v1/paths", json=_request(city, payload_kg=6)), 422, "payload_exceeds_capacity"
+    )
+
+
+def test_far_outside_the_city(client: TestClient, city: dict[str, Any]) -> None:
+    assert_problem(
+        client.post("/v1/paths", json=_request(city, goal=[30.0, 60.1])), 422, "outside_city"
+    )
+
+
+def test_unknown_ids(client: TestClient, city: dict[str, Any]) -> None:
+    assert_problem(
+        client.post("/v1/paths", json=_request(city, city_id="nope")), 404, "city_not_found"
+    )
+    assert_problem(
+        client.post("/v1/paths", json=_request(city, vehicle_id="nope")), 404, "vehicle_not_found"
+    )
+
+
+def test_city_without_centre(client: TestClient, city: dict[str, Any]) -> None:
+    empty = new_city(client)
+    assert_problem(
+        client.post("/v1/paths", json=_request(city, city_id=empty)), 409, "city_has_no_center"
+    )
+
+
+def test_metrics_count_outcomes(client: TestClient, city: dict[str, Any]) -> None:
+    client.post("/v1/paths", json=_request(city))
+    client.post("/v1/paths", json=_request(city, start=lonlat(0, 0)))
+    text = client.get("/metrics").text
+    assert 'planner_paths_total{outcome="ok"} 1.0' in text
+    assert 'planner_paths_total{outcome="start_in_safety_zone"} 1.0' in text
+    assert 'planner_planning_duration_seconds_count{kind="path"} 2.0' in text
+    assert (
+        'planner_http_request_duration_seconds_count{method="POST",route="/v1/paths",'
+        'status="200"} 1.0'
+    ) in text

@@ -1,0 +1,49 @@
+"""`python -m app migrate` and `python -m app seed-demo`, as scripts/serve.sh runs them."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+from fastapi.testclient import TestClient
+
+from app.factory import create_app
+from app.settings import Settings
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _run(database_url: str, *args: str) -> str:
+    environment = {**os.environ, "PLANNER_DATABASE_URL": database_url}
+    done = subprocess.run(
+        [sys.executable, "-m", "app", *args],
+        cwd=ROOT,
+        env=environment,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=True,
+    )
+    return done.stdout
+
+
+def test_seed_demo_is_idempotent(tmp_path: Path) -> None:
+    url = f"sqlite:///{tmp_path / 'demo.db'}"
+    assert "created" in _run(url, "seed-demo")
+    assert "already present" in _run(url, "seed-demo")
+    with TestClient(create_app(Settings(database_url=url, migrate_on_startup=False))) as client:
+        assert client.get("/readyz").status_code == 200
+        city = client.get("/v1/cities/demo").json()
+        assert city["building_count"] == 30 and city["building_version"] == 1
+        stations = client.get("/v1/cities/demo/charging-stations").json()["features"]
+        assert len(stations) == 3
+        assert client.get("/v1/vehicles/demo").status_code == 200
+
+
+def test_migrate(tmp_path: Path) -> None:
+    url = f"sqlite:///{tmp_path / 'm.db'}"
+    _run(url, "migrate")
+    with TestClient(create_app(Settings(database_url=url, migrate_on_startup=False))) as client:
+        assert client.get("/readyz").status_code == 200

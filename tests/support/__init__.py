@@ -1,0 +1,1 @@
+"""Helpers shared by tests: reading the real city files in ../shared/data."""
