@@ -57,10 +57,13 @@ MARGIN_SCHEDULE = (0.3, 0.8, 1.6)
 envelope."""
 SEARCH_EXPANSIONS = 4000
 GLIDE_EXPANSIONS = 400
-FIXED_WING_ATTEMPTS = (("glide", 0.3), ("helix", 0.3), ("glide", 0.8), ("helix", 0.8),
-                       ("helix", 1.6))
+FIXED_WING_ATTEMPTS = (("glide", 0.3), ("glide-first", 0.3), ("helix", 0.3), ("glide", 0.8),
+                       ("helix", 0.8), ("helix", 1.6))
 """A fixed-wing vehicle first tries to climb out and glide in on straight slopes; where there
-is no room for them, it climbs and descends in a helix over the start and the goal."""
+is no room for them, it climbs and descends in a helix over the start and the goal. A glide
+that best-first search cannot close within its few expansions is tried once more depth first
+("glide-first": the paper's ordering, which commits to a way through quickly), since a glide,
+where one exists, is shorter than the helices."""
 
 
 def _hard_margin(params: PlanningParams) -> float:
@@ -183,6 +186,11 @@ def plan_leg(
                 else FIXED_WING_ATTEMPTS)
     for mode, factor in attempts:
         grow = hard + factor * vehicle.min_turn_radius_m
+        order = "paper" if mode == "glide-first" else strategy
+        if mode == "glide-first":
+            if strategy == "paper":
+                continue
+            mode = "glide"
         if mode == "glide":
             node_start: Point3 = (s[0], s[1], s[2])
             search_goal = SearchGoal(g[0], g[1], g[2], column=False)
@@ -197,7 +205,7 @@ def plan_leg(
             vehicle=vehicle, payload_kg=payload_kg, cruise_altitude_m=cruise,
             max_altitude_m=params.max_altitude_m, grow_m=grow, hard_grow_m=hard,
             top_margin_m=hard + 1.0, allow_fly_over=params.allow_fly_over,
-            strategy=strategy, deadline=deadline,
+            strategy=order, deadline=deadline,
             # A glide that does not fit shows quickly; the helix after it rarely fails.
             max_expansions=GLIDE_EXPANSIONS if mode == "glide" else SEARCH_EXPANSIONS,
         )
