@@ -24,7 +24,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from core.dubins import dubins_path_3d
-from core.energy import path_energy_wh, path_length_m
+from core.energy import energy_rates, path_energy_wh, path_length_m
 from core.leg_search import (
     TANGENT_CLEARANCE_M,
     LegSearch,
@@ -55,7 +55,9 @@ bound (it densifies the path and subtracts half its spacing) still passes next t
 MARGIN_SCHEDULE = (0.3, 0.8, 1.6)
 """Search margins, in horizontal turning radii, tried in turn when the rounded path touches an
 envelope."""
-SEARCH_EXPANSIONS = 4000
+SEARCH_EXPANSIONS = 1500
+FALLBACK_SHARE = 0.4
+"""Share of the remaining budget each altitude of the visibility-graph fallback may use."""
 GLIDE_EXPANSIONS = 400
 FIXED_WING_ATTEMPTS = (("glide", 0.3), ("glide-first", 0.3), ("helix", 0.3), ("glide", 0.8),
                        ("helix", 0.8), ("helix", 1.6))
@@ -213,7 +215,8 @@ def plan_leg(
         found = LegSearch(layer, ids, node_start, search_goal, settings, exempt=exempt).run()
         if (isinstance(found, SearchFailure) and found.reason is FailureReason.BLOCKED
                 and mode != "glide"):
-            found = _level_fallback(layer, node_start, g, settings, exempt) or found
+            found = _level_fallback(layer, node_start, g, settings, exempt,
+                                    climb_anywhere_over_start=True) or found
         if isinstance(found, SearchFailure):
             building = int(layer.owner[found.building_index]) if (
                 found.building_index is not None) else None
@@ -255,17 +258,40 @@ def plan_leg(
 
 
 def _level_fallback(layer: EnvelopeLayer, start: Point3, goal: Sequence[float],
-                    settings: SearchSettings, exempt: frozenset[int]) -> SearchResult | None:
-    """The shortest way round at the start's altitude, on the visibility graph of the
-    envelopes, for when the tangent-guided search boxes itself in."""
-    path = shortest_level_path(
-        layer, (start[0], start[1]), (goal[0], goal[1]), start[2], settings.grow_m,
-        settings.hard_grow_m, settings.top_margin_m, TANGENT_CLEARANCE_M, exempt,
-        settings.deadline)
-    if path is None:
+                    settings: SearchSettings, exempt: frozenset[int],
+                    climb_anywhere_over_start: bool) -> SearchResult | None:
+    """The shortest level way round on the visibility graph of the envelopes, for when the
+    tangent-guided search boxes itself in: at the start's altitude, and, for a vehicle that
+    can climb over its start, also just under the ceiling, where few buildings still stand in
+    the way. The cheaper of the two in energy (the climb included) wins."""
+    rates = energy_rates(settings.vehicle, settings.payload_kg)
+    altitudes = [start[2]]
+    if climb_anywhere_over_start:
+        high = settings.max_altitude_m - 1.0
+        if high > start[2] + 1.0:
+            altitudes.insert(0, high)
+    best: tuple[float, tuple[Point3, ...], float] | None = None
+    for altitude in altitudes:
+        # Each altitude gets a share of what is left: a level that is walled in can take
+        # long to prove so, and must not starve the other.
+        now = time.perf_counter()
+        share = min(settings.deadline, now + FALLBACK_SHARE * (settings.deadline - now))
+        path = shortest_level_path(
+            layer, (start[0], start[1]), (goal[0], goal[1]), altitude, settings.grow_m,
+            settings.hard_grow_m, settings.top_margin_m, TANGENT_CLEARANCE_M, exempt, share)
+        if path is None:
+            continue
+        points = tuple((x, y, altitude) for x, y in path)
+        energy = (sum(rates.segment_wh(math.dist(a[:2], b[:2]), 0.0)
+                      for a, b in itertools.pairwise(points))
+                  + rates.segment_wh(0.0, altitude - start[2])
+                  + rates.segment_wh(0.0, goal[2] - altitude))
+        if best is None or energy < best[0]:
+            best = (energy, points, altitude)
+    if best is None:
         return None
-    points = tuple((x, y, start[2]) for x, y in path)
-    decision = Decision("fly_around", None, f"shortest way round at {start[2]:.1f} m on the "
+    _, points, altitude = best
+    decision = Decision("fly_around", None, f"shortest way round at {altitude:.1f} m on the "
                         "visibility graph of the envelopes (the tangent search was boxed in)")
     return SearchResult(points, (decision,))
 

@@ -24,8 +24,9 @@ Point2 = tuple[float, float]
 
 POLYGON_SIDES = 8
 CORRIDOR_MIN_M = 300.0
-"""Envelopes within this distance (or half the leg's length, if more) of the straight line's
-bounding box take part."""
+CORRIDOR_SHARE = 0.3
+"""Envelopes within CORRIDOR_MIN_M (or this share of the leg's length, if more) of the
+straight line take part."""
 REPARENT_TRIES = 24
 """How many alternative predecessors a node whose edge proved blocked may try."""
 
@@ -120,11 +121,14 @@ def _nodes(layer: EnvelopeLayer, start: Point2, goal: Point2, altitude_m: float,
            hard_grow_m: float, top_margin_m: float, clearance_m: float,
            skip: frozenset[int]) -> list[Point2]:
     """Start, goal, then the free corners of polygons round the envelopes near the leg."""
-    reach = max(CORRIDOR_MIN_M, 0.5 * math.dist(start, goal))
-    lo_x, hi_x = min(start[0], goal[0]) - reach, max(start[0], goal[0]) + reach
-    lo_y, hi_y = min(start[1], goal[1]) - reach, max(start[1], goal[1]) + reach
-    near = ((layer.cx > lo_x) & (layer.cx < hi_x) & (layer.cy > lo_y) & (layer.cy < hi_y)
-            & (layer.top + top_margin_m > altitude_m))
+    reach = max(CORRIDOR_MIN_M, CORRIDOR_SHARE * math.dist(start, goal))
+    # Distance from each envelope's centre to the straight segment start-goal.
+    sx, sy = start
+    dx, dy = goal[0] - sx, goal[1] - sy
+    length2 = max(dx * dx + dy * dy, 1e-12)
+    t = np.clip(((layer.cx - sx) * dx + (layer.cy - sy) * dy) / length2, 0.0, 1.0)
+    off = np.hypot(layer.cx - (sx + t * dx), layer.cy - (sy + t * dy))
+    near = (off < reach + layer.a) & (layer.top + top_margin_m > altitude_m)
     nodes: list[Point2] = [start, goal]
     for e in np.flatnonzero(near).tolist():
         if e in skip:
