@@ -36,6 +36,8 @@ SPLIT_AREA_RATIO = 1.8
 SPLIT_MIN_SIZE_M = 30.0
 """Footprints whose envelope is shorter than this (major diameter) are never split."""
 SPLIT_MAX_DEPTH = 3
+SCALAR_CANDIDATES = 24
+"""Up to this many candidates a segment query runs in plain Python; beyond, in numpy."""
 GRID_CELL_M = 64.0
 GRID_PAD_M = 32.0
 """The scalar queries of the waypoint search go through a uniform grid whose cells list every
@@ -234,6 +236,8 @@ class EnvelopeLayer:
             idx = np.array([i for i in idx if int(i) not in skipped], dtype=np.int64)
         if len(idx) == 0:
             return []
+        if len(idx) > SCALAR_CANDIDATES:
+            return self._segment_conflicts_vectorised(idx, p0, p1, grow_m, grow_top_m)
         hits: list[SegmentConflict] = []
         x0, y0, z0 = float(p0[0]), float(p0[1]), float(p0[2])
         x1, y1, z1 = float(p1[0]), float(p1[1]), float(p1[2])
@@ -275,6 +279,41 @@ class EnvelopeLayer:
                 hits.append(SegmentConflict(i, lo, hi))
         hits.sort(key=lambda h: h.entry_t)
         return hits
+
+    def _segment_conflicts_vectorised(self, idx: np.ndarray, p0: Sequence[float],
+                                      p1: Sequence[float], grow_m: float, grow_top_m: float
+                                      ) -> list[SegmentConflict]:
+        """`segment_conflicts` for many candidates at once (long segments), in numpy."""
+        x = np.array([p0[0], p1[0]], dtype=float)
+        y = np.array([p0[1], p1[1]], dtype=float)
+        u, v = self._local(idx, x, y, grow_m)
+        du, dv = u[:, 1] - u[:, 0], v[:, 1] - v[:, 0]
+        qa = du * du + dv * dv
+        qb = 2.0 * (u[:, 0] * du + v[:, 0] * dv)
+        qc = u[:, 0] ** 2 + v[:, 0] ** 2 - 1.0
+        with np.errstate(divide="ignore", invalid="ignore"):
+            disc = qb * qb - 4.0 * qa * qc
+            root = np.sqrt(np.maximum(disc, 0.0))
+            moving = qa > 1e-18
+            t_in = np.where(moving, (-qb - root) / (2.0 * qa), np.where(qc < 0, -np.inf, np.inf))
+            t_out = np.where(moving, (-qb + root) / (2.0 * qa), np.where(qc < 0, np.inf, -np.inf))
+            t_in = np.where(moving & (disc <= 0), np.inf, t_in)
+            t_out = np.where(moving & (disc <= 0), -np.inf, t_out)
+            z0, z1 = float(p0[2]), float(p1[2])
+            top = self.top[idx] + grow_top_m
+            dz = z1 - z0
+            if abs(dz) > 1e-12:
+                tz = (top - z0) / dz
+                below_lo = np.full_like(tz, -np.inf) if dz > 0 else tz
+                below_hi = tz if dz > 0 else np.full_like(tz, np.inf)
+            else:
+                below_lo = np.where(z0 < top, -np.inf, np.inf)
+                below_hi = np.where(z0 < top, np.inf, -np.inf)
+        lo = np.maximum(np.maximum(t_in, below_lo), 0.0)
+        hi = np.minimum(np.minimum(t_out, below_hi), 1.0)
+        hit = np.flatnonzero(lo < hi)
+        order = hit[np.argsort(lo[hit], kind="stable")]
+        return [SegmentConflict(int(idx[k]), float(lo[k]), float(hi[k])) for k in order]
 
     def first_point_conflict(
         self, samples: FloatArray, grow_m: float, grow_top_m: float, skip: Iterable[int] = ()

@@ -27,7 +27,7 @@ CORRIDOR_MIN_M = 300.0
 CORRIDOR_SHARE = 0.3
 """Envelopes within CORRIDOR_MIN_M (or this share of the leg's length, if more) of the
 straight line take part."""
-REPARENT_TRIES = 24
+REPARENT_TRIES = 8
 """How many alternative predecessors a node whose edge proved blocked may try."""
 
 
@@ -69,7 +69,15 @@ def shortest_level_path(
             # An end inside a grown ellipse (a node in a neighbour's margin): hold that
             # envelope to the hard margin only.
             hit = layer.first_segment_conflict(p0, p1, hard_grow_m, top_margin_m, skip=skip)
-        if hit is None:
+        if hit is None and skip:
+            # Envelopes the start or goal lies inside are skipped above: hold the edge to
+            # their buildings' exact zones instead.
+            length = math.dist(p0, p1)
+            count = max(2, math.ceil(length) + 1)
+            samples = np.linspace(p0, p1, count)
+            if layer.exact_samples_conflict(samples, skip, hard_grow_m) is None:
+                return True
+        elif hit is None:
             return True
         blocked.add((a, b))
         return False

@@ -72,13 +72,6 @@ def client(settings: Settings) -> Iterator[TestClient]:
 
 
 @pytest.fixture
-def cold_client(settings: Settings) -> Iterator[TestClient]:
-    """A client whose uploads do not build obstacle indexes (for upload-only tests of large
-    cities, whose envelopes take long to build)."""
-    yield from _client(settings.model_copy(update={"warm_index_on_upload": False}))
-
-
-@pytest.fixture
 def make_client(settings: Settings) -> Iterator[Callable[..., TestClient]]:
     """Clients of apps with some settings changed: `make_client(max_deliveries_per_plan=2)`."""
     with ExitStack() as stack:

@@ -97,3 +97,12 @@ def test_bad_create_bodies(client: TestClient) -> None:
 def test_unknown_route_is_problem(client: TestClient) -> None:
     assert_problem(client.get("/v1/nothing"), 404, "not_found")
     assert_problem(client.patch("/v1/cities"), 405, "method_not_allowed")
+
+
+def test_deeply_nested_json(client: TestClient) -> None:
+    deep = b"[" * 100_000 + b"]" * 100_000
+    for method, url in (("POST", "/v1/cities"), ("PUT", "/v1/cities/x/buildings")):
+        response = client.request(
+            method, url, content=deep, headers={"content-type": "application/json"}
+        )
+        assert_problem(response, 400, "malformed_json")

@@ -38,8 +38,7 @@ def _path(client: TestClient, city_id: str, start: list[float], goal: list[float
 
 
 @pytest.mark.slow
-def test_tokyo_marunouchi_upload(cold_client: TestClient) -> None:
-    client = cold_client
+def test_tokyo_marunouchi_upload_and_path(client: TestClient) -> None:
     document = _document("tokyo-marunouchi-buildings.geojson")
     city_id = new_city(client)
     strict = client.put(
@@ -68,6 +67,9 @@ def test_tokyo_marunouchi_upload(cold_client: TestClient) -> None:
     assert [f["id"] for f in page["features"]] == [
         feature["properties"]["plateau_building_id"] for feature in document["features"][:3]
     ]
+    path = _path(client, city_id, [139.7627843, 35.6839825], [139.7601333, 35.6782813])
+    assert path.status_code == 200, path.text
+    assert path.json()["properties"]["city_version"] == 1
 
 
 def test_helsinki_buildings_and_stations(client: TestClient) -> None:

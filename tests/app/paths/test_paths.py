@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import threading
+import time
 from typing import Any
 
 import numpy as np
@@ -163,3 +165,33 @@ def test_metrics_count_outcomes(client: TestClient, city: dict[str, Any]) -> Non
         'planner_http_request_duration_seconds_count{method="POST",route="/v1/paths",'
         'status="200"} 1.0'
     ) in text
+
+
+def test_index_still_building_answers_503(
+    make_client: Any, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from app.cities.buildings import BuildingService
+
+    client = make_client(index_wait_s=0.05, warm_index_on_upload=False)
+    release = threading.Event()
+    original = BuildingService._model
+
+    def slow_model(self: BuildingService, *args: Any) -> Any:
+        release.wait(10)
+        return original(self, *args)
+
+    monkeypatch.setattr(BuildingService, "_model", slow_model)
+    city = {
+        "city_id": city_with_buildings(client),
+        "vehicle_id": client.post("/v1/vehicles", json={}).json()["id"],
+    }
+    refused = client.post("/v1/paths", json=_request(city))
+    assert_problem(refused, 503, "city_index_building")
+    assert refused.headers["retry-after"] == "5"
+    release.set()
+    for _ in range(100):
+        response = client.post("/v1/paths", json=_request(city))
+        if response.status_code == 200:
+            break
+        time.sleep(0.05)
+    assert response.status_code == 200, response.text

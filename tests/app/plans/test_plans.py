@@ -186,3 +186,31 @@ def test_metrics_count_plans(client: TestClient, city: dict[str, Any]) -> None:
     text = client.get("/metrics").text
     assert 'planner_plans_total{outcome="complete"} 1.0' in text
     assert 'planner_plans_total{outcome="depot_in_safety_zone"} 1.0' in text
+
+
+def test_charging_stops_keep_the_battery_within_its_limit(client: TestClient) -> None:
+    from app.demo import DEMO_CENTER, demo_buildings, demo_stations
+
+    city_id = client.post("/v1/cities", json={"name": "demo", "center": list(DEMO_CENTER)}).json()[
+        "id"
+    ]
+    client.put(f"/v1/cities/{city_id}/buildings", json=demo_buildings())
+    client.put(f"/v1/cities/{city_id}/charging-stations", json=demo_stations())
+    battery_wh = 40.0
+    job = {
+        "city_id": city_id,
+        "vehicle": {"battery_wh": battery_wh},
+        "depot": [24.933537, 60.16788],
+        "deliveries": [
+            {"id": "p1", "location": [24.939211, 60.171112], "payload_kg": 2},
+            {"id": "p2", "location": [24.942795, 60.170304], "payload_kg": 1},
+            {"id": "p3", "location": [24.934797, 60.171103], "payload_kg": 1.5},
+        ],
+        "options": {"method": "savings"},
+    }
+    plan = client.post("/v1/plans", json=job).json()
+    assert plan["status"] == "complete" and plan["summary"]["charging_stops"] >= 1
+    stops = [f["properties"] for f in plan["route"]["features"] if f["geometry"]["type"] == "Point"]
+    assert any(stop["kind"] == "charging_station" for stop in stops)
+    assert max(stop["energy_since_charge_wh"] for stop in stops) <= battery_wh
+    assert plan["vehicle_id"] is None

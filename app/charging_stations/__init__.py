@@ -1,0 +1,1 @@
+"""Charging stations of a city: points where a drone can recharge between deliveries."""

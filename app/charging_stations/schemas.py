@@ -1,0 +1,58 @@
+"""Charging station bodies."""
+
+from __future__ import annotations
+
+from typing import Any, Literal
+
+from pydantic import BaseModel, Field
+
+from app.common.geojson import ALTITUDE_REFERENCE, Feature
+
+STATIONS_BODY_SCHEMA: dict[str, Any] = {
+    "type": "object",
+    "description": "A GeoJSON FeatureCollection of Point features ([lon, lat], on the ground) "
+    "with `id` (Feature id or property) and an optional `name` property.",
+    "required": ["type", "features"],
+    "properties": {
+        "type": {"const": "FeatureCollection"},
+        "features": {
+            "type": "array",
+            "items": {
+                "type": "object",
+                "required": ["type", "geometry"],
+                "properties": {
+                    "type": {"const": "Feature"},
+                    "id": {"type": ["string", "integer"]},
+                    "geometry": {
+                        "type": "object",
+                        "properties": {
+                            "type": {"const": "Point"},
+                            "coordinates": {
+                                "type": "array",
+                                "items": {"type": "number"},
+                                "minItems": 2,
+                                "maxItems": 3,
+                            },
+                        },
+                    },
+                    "properties": {"type": ["object", "null"]},
+                },
+            },
+        },
+    },
+}
+
+
+class StationUploadResult(BaseModel):
+    city_id: str
+    station_count: int
+
+
+class StationCollection(BaseModel):
+    """A page of the city's charging stations: Points with properties `id` and `name`."""
+
+    type: Literal["FeatureCollection"] = "FeatureCollection"
+    altitude_reference: Literal["AGL"] = ALTITUDE_REFERENCE
+    city_id: str
+    next_cursor: str | None = Field(default=None, description="Pass as `cursor` for the next page.")
+    features: list[Feature]

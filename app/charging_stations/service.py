@@ -1,0 +1,110 @@
+"""Charging stations: each upload replaces the city's set in one transaction."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from sqlalchemy.orm import Session
+
+from app.charging_stations.repository import StationRepository
+from app.charging_stations.schemas import StationCollection, StationUploadResult
+from app.cities.geojson_import import MAX_ID_LENGTH, feature_list
+from app.cities.repository import CityRepository
+from app.common.geojson import Feature, Geometry
+from app.common.pagination import PageParams
+from app.errors import CityNotFound, ErrorItem, InvalidCursor, InvalidFeatures
+
+
+class _Bad(Exception):
+    def __init__(self, reason: str, message: str) -> None:
+        super().__init__(message)
+        self.reason = reason
+
+
+def _station(feature: Any, index: int) -> tuple[str, str | None, float, float]:
+    if not isinstance(feature, dict) or feature.get("type") != "Feature":
+        raise _Bad("not_a_feature", "each element of `features` must be a Feature")
+    properties = feature.get("properties") or {}
+    if not isinstance(properties, dict):
+        raise _Bad("invalid_properties", "`properties` must be an object or null")
+    raw_id = feature.get("id", properties.get("id"))
+    if raw_id is None:
+        raw_id = str(index)
+    if (
+        isinstance(raw_id, bool)
+        or not isinstance(raw_id, (str, int))
+        or not (0 < len(str(raw_id)) <= MAX_ID_LENGTH)
+    ):
+        raise _Bad("invalid_id", f"id must be a string or integer of 1 to {MAX_ID_LENGTH} chars")
+    name = properties.get("name")
+    if name is not None and (not isinstance(name, str) or len(name) > 200):
+        raise _Bad("invalid_name", "name must be a string of at most 200 characters")
+    geometry = feature.get("geometry")
+    if not isinstance(geometry, dict) or geometry.get("type") != "Point":
+        raise _Bad("unsupported_geometry_type", "a charging station is a Point")
+    coordinates = geometry.get("coordinates")
+    if (
+        not isinstance(coordinates, list)
+        or len(coordinates) not in (2, 3)
+        or not all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+            for v in coordinates
+        )
+    ):
+        raise _Bad("invalid_coordinates", "a Point's coordinates are 2 or 3 finite numbers")
+    lon, lat = float(coordinates[0]), float(coordinates[1])
+    if not (-180 <= lon <= 180 and -90 <= lat <= 90):
+        raise _Bad("coordinates_out_of_range", "longitude in [-180, 180], latitude in [-90, 90]")
+    if len(coordinates) == 3 and coordinates[2] != 0:
+        raise _Bad("station_not_on_ground", "charging stations are on the ground (height 0)")
+    return str(raw_id), name, lon, lat
+
+
+class StationService:
+    def __init__(self, session: Session) -> None:
+        self.session = session
+        self.stations = StationRepository(session)
+        self.cities = CityRepository(session)
+
+    def _require_city(self, city_id: str) -> None:
+        if self.cities.get(city_id) is None:
+            raise CityNotFound(f"no city with id {city_id!r}")
+
+    def replace(self, city_id: str, document: Any) -> StationUploadResult:
+        self._require_city(city_id)
+        rows, errors, seen = [], [], set()
+        for index, feature in enumerate(feature_list(document)):
+            try:
+                station_id, name, lon, lat = _station(feature, index)
+                if station_id in seen:
+                    raise _Bad("duplicate_id", f"id {station_id!r} is used by an earlier feature")
+            except _Bad as bad:
+                errors.append(ErrorItem(index=index, reason=bad.reason, message=str(bad)))
+                continue
+            seen.add(station_id)
+            rows.append(
+                {"city_id": city_id, "station_id": station_id, "name": name, "lon": lon, "lat": lat}
+            )
+        if errors:
+            raise InvalidFeatures(f"{len(errors)} invalid feature(s); nothing was stored", errors)
+        self.stations.replace(city_id, rows)
+        self.session.commit()
+        return StationUploadResult(city_id=city_id, station_count=len(rows))
+
+    def page(self, city_id: str, page: PageParams) -> StationCollection:
+        self._require_city(city_id)
+        if page.cursor is not None and not page.cursor.isdigit():
+            raise InvalidCursor()
+        after = int(page.cursor) if page.cursor is not None else 0
+        records = self.stations.page(city_id, after, page.limit + 1)
+        features = [
+            Feature(
+                id=record.station_id,
+                geometry=Geometry(type="Point", coordinates=[record.lon, record.lat]),
+                properties={"id": record.station_id, "name": record.name},
+            )
+            for record in records[: page.limit]
+        ]
+        next_cursor = str(records[page.limit - 1].id) if len(records) > page.limit else None
+        return StationCollection(city_id=city_id, next_cursor=next_cursor, features=features)

@@ -1,0 +1,258 @@
+"""Building uploads, reads, and the planning-ready model of a city version.
+
+An upload is validated completely before anything is written; the new version's rows, the
+version record and the city's pointer to it are then written in one transaction, so a reader
+sees either the old set or the new one, never a mix. The buildings of the version just replaced
+are kept (a request that read the old pointer can still load them); older ones are pruned.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import shapely
+from sqlalchemy.orm import Session
+
+from app.cities.cache import CityModel, IndexBuilding
+from app.cities.geojson_import import (
+    HeightRule,
+    ParsedBuildings,
+    drop_invalid,
+    feature_list,
+    geometry_problems,
+    parse_buildings,
+)
+from app.cities.models import City
+from app.cities.projection import LocalProjection
+from app.cities.repository import CityRepository
+from app.cities.schemas import BuildingCollection, BuildingUploadResult
+from app.cities.service import CityService, city_out
+from app.common.geojson import Feature, Geometry
+from app.common.pagination import PageParams
+from app.errors import (
+    CityIndexBuilding,
+    CityNotFound,
+    CityNotReady,
+    InvalidCursor,
+    InvalidFeatures,
+    NoValidFeatures,
+)
+from app.resources import Resources
+from core.envelope import fit_envelope
+from core.model import Building
+from core.obstacles import ObstacleIndex
+
+INDEX_RETRY_AFTER_S = 5
+"""Retry-After (s) when a city version's obstacle index is still being built."""
+
+COORDINATE_DECIMALS = 8
+"""Decimal places of degrees in responses: about 1 mm, finer than any input we accept."""
+
+
+def projection_of(city: City) -> LocalProjection:
+    if city.center_lon is None or city.center_lat is None:
+        raise CityNotReady(f"city {city.id!r} has no centre yet")
+    return LocalProjection(city.center_lon, city.center_lat)
+
+
+class BuildingService:
+    def __init__(self, session: Session, resources: Resources) -> None:
+        self.session = session
+        self.resources = resources
+        self.cities = CityRepository(session)
+
+    # -- upload ------------------------------------------------------------------------------
+    def upload(
+        self,
+        city_id: str,
+        document: Any,
+        rule: HeightRule,
+        id_property: str | None,
+        skip_invalid: bool,
+    ) -> BuildingUploadResult:
+        parsed = parse_buildings(feature_list(document), rule, id_property)
+        city = self.cities.lock(city_id)
+        if city is None:
+            raise CityNotFound(f"no city with id {city_id!r}")
+        if city.center_lon is None and len(parsed.geometries):
+            min_lon, min_lat, max_lon, max_lat = shapely.total_bounds(parsed.geometries)
+            city.center_lon = float(min_lon + max_lon) / 2
+            city.center_lat = float(min_lat + max_lat) / 2
+            city.center_source = "first_upload"
+        footprints = self._localise(parsed, city)
+        if parsed.errors and not skip_invalid:
+            raise InvalidFeatures(
+                f"{len(parsed.errors)} invalid feature(s); pass on_invalid=skip to store the "
+                "valid ones",
+                parsed.errors,
+            )
+        if parsed.errors and not parsed.ids:
+            raise NoValidFeatures(errors=parsed.errors)
+        version = city.building_version + 1
+        version_id = self.cities.add_version(city.id, version, len(parsed.ids), len(parsed.errors))
+        self.cities.insert_buildings(_rows(version_id, parsed, footprints))
+        self.cities.prune_buildings(city.id, version - 1)
+        city.building_version, city.building_count = version, len(parsed.ids)
+        self.session.commit()
+        self._warm(city, version, parsed, footprints)
+        return BuildingUploadResult(
+            city_id=city.id,
+            version=version,
+            building_count=len(parsed.ids),
+            skipped=parsed.errors,
+            center=city_out(city).center,
+        )
+
+    def _localise(self, parsed: ParsedBuildings, city: City) -> np.ndarray:
+        """Project the valid footprints to local metres; refuse those that are invalid there
+        (projection can fold a nearly degenerate outline) or too far from the centre."""
+        if not len(parsed.geometries):
+            return np.empty(0, dtype=object)
+        footprints = projection_of(city).geometries_to_local(parsed.geometries)
+        bad, codes, messages = geometry_problems(footprints)
+        problems = dict(zip(np.flatnonzero(bad), zip(codes, messages, strict=True), strict=True))
+        radius_m = self.resources.settings.max_city_radius_m
+        far = ~bad & (np.max(np.abs(shapely.bounds(footprints)), axis=1) > radius_m)
+        for position in np.flatnonzero(far):
+            problems[position] = ("outside_city", f"more than {radius_m:g} m from the centre")
+        mask = bad | far
+        ordered = [problems[position] for position in np.flatnonzero(mask)]
+        drop_invalid(parsed, mask, [code for code, _ in ordered], [text for _, text in ordered])
+        return np.asarray(footprints[~mask])
+
+    def _warm(
+        self, city: City, version: int, parsed: ParsedBuildings, footprints: np.ndarray
+    ) -> None:
+        """Start building the new version's index from the footprints in hand, so the first
+        plan after an upload neither reloads them nor, usually, waits for the envelopes."""
+        if not self.resources.settings.warm_index_on_upload:
+            return
+        buildings = [
+            Building(footprint=footprint, height_m=height, id=building_id)
+            for footprint, height, building_id in zip(
+                footprints, parsed.heights_m, parsed.ids, strict=True
+            )
+        ]
+        projection = projection_of(city)
+        self.resources.city_models.warm(
+            (city.id, version), lambda: self._model(city.id, version, projection, buildings)
+        )
+
+    def _model(
+        self, city_id: str, version: int, projection: LocalProjection, buildings: list[Building]
+    ) -> CityModel:
+        """A planning-ready model: the index with its envelopes for the default safety
+        distance already built (other distances are built on first use)."""
+        index = ObstacleIndex(buildings)
+        index.layer(self.resources.settings.default_safety_distance_m)
+        return CityModel(city_id, version, projection, index)
+
+    # -- read --------------------------------------------------------------------------------
+    def page(self, city_id: str, page: PageParams, safety_distance_m: float) -> BuildingCollection:
+        city = CityService(self.session, self.resources).require(city_id)
+        version, after = city.building_version, -1
+        if page.cursor is not None:
+            version, after = _parse_cursor(page.cursor)
+        version_id = self.cities.version_id(city.id, version)
+        if version_id is None:
+            if version != 0:
+                raise InvalidCursor("the version this cursor belongs to no longer exists")
+            return BuildingCollection(city_id=city.id, version=0, next_cursor=None, features=[])
+        rows = self.cities.buildings_page(version_id, after, page.limit + 1)
+        if page.cursor is not None and not rows and version != city.building_version:
+            raise InvalidCursor("the version this cursor belongs to has been pruned")
+        projection = projection_of(city)
+        features = [
+            _building_feature(row, projection, safety_distance_m) for row in rows[: page.limit]
+        ]
+        next_cursor = f"{version}i{rows[page.limit - 1][0]}" if len(rows) > page.limit else None
+        return BuildingCollection(
+            city_id=city.id, version=version, next_cursor=next_cursor, features=features
+        )
+
+    # -- planning model ----------------------------------------------------------------------
+    def city_model(self, city: City) -> CityModel:
+        """The city's current version, ready for planning: from the cache, or loaded now and
+        built in the background, waiting up to PLANNER_INDEX_WAIT_S for the build."""
+        projection = projection_of(city)
+        key = (city.id, city.building_version)
+        cache = self.resources.city_models
+        model = cache.lookup(key)
+        if model is not None:
+            return model
+        if not cache.building(key):
+            buildings = self._load(city.id, city.building_version)
+            cache.warm(key, lambda: self._model(city.id, key[1], projection, buildings))
+        try:
+            return cache.wait(key, self.resources.settings.index_wait_s)
+        except IndexBuilding as exc:
+            raise CityIndexBuilding(
+                f"the obstacle index of version {key[1]} is being built; retry shortly",
+                headers={"Retry-After": str(INDEX_RETRY_AFTER_S)},
+            ) from exc
+
+    def _load(self, city_id: str, version: int) -> list[Building]:
+        version_id = self.cities.version_id(city_id, version)
+        rows = self.cities.footprints(version_id) if version_id is not None else []
+        geometries = shapely.from_wkb([row[2] for row in rows])
+        return [
+            Building(footprint=geometry, height_m=row[1], id=row[0])
+            for geometry, row in zip(geometries, rows, strict=True)
+        ]
+
+
+def _rows(version_id: int, parsed: ParsedBuildings, footprints: np.ndarray) -> list[dict[str, Any]]:
+    geometry_wkb = shapely.to_wkb(parsed.geometries)
+    footprint_wkb = shapely.to_wkb(footprints)
+    return [
+        {
+            "version_id": version_id,
+            "feature_index": position,
+            "building_id": building_id,
+            "height_m": height,
+            "height_source": source,
+            "geometry_wkb": geometry_wkb[position],
+            "footprint_wkb": footprint_wkb[position],
+        }
+        for position, (building_id, height, source) in enumerate(
+            zip(parsed.ids, parsed.heights_m, parsed.height_sources, strict=True)
+        )
+    ]
+
+
+def _parse_cursor(cursor: str) -> tuple[int, int]:
+    version, _, index = cursor.partition("i")
+    if not (version.isdigit() and index.isdigit()):
+        raise InvalidCursor()
+    return int(version), int(index)
+
+
+def _building_feature(row: Any, projection: LocalProjection, safety_distance_m: float) -> Feature:
+    _, building_id, height_m, source, geometry_wkb, footprint_wkb = row
+    footprint = shapely.from_wkb(footprint_wkb)
+    envelope = fit_envelope(Building(footprint, height_m, building_id), safety_distance_m)
+    lon, lat = projection.to_wgs84(np.array([envelope.center_x_m]), np.array([envelope.center_y_m]))
+    geometry = shapely.geometry.mapping(shapely.from_wkb(geometry_wkb))
+    return Feature(
+        id=building_id,
+        geometry=Geometry(type=geometry["type"], coordinates=geometry["coordinates"]),
+        properties={
+            "id": building_id,
+            "height_m": height_m,
+            "height_source": source,
+            "envelope": {
+                "center": [
+                    round(float(lon[0]), COORDINATE_DECIMALS),
+                    round(float(lat[0]), COORDINATE_DECIMALS),
+                ],
+                "center_x_m": envelope.center_x_m,
+                "center_y_m": envelope.center_y_m,
+                "semi_major_m": envelope.semi_major_m,
+                "semi_minor_m": envelope.semi_minor_m,
+                "angle_rad": envelope.angle_rad,
+                "roof_m": envelope.roof_m,
+                "safety_distance_m": envelope.safety_distance_m,
+            },
+        },
+    )

@@ -1,0 +1,66 @@
+"""Tables of the cities domain. Geometry is WKB (portable between SQLite and PostgreSQL, no
+PostGIS): `geometry_wkb` as uploaded (WGS84, what GET returns) and `footprint_wkb` in the city's
+local metres (what the planner loads, so no request reprojects)."""
+
+from __future__ import annotations
+
+from datetime import datetime
+
+from sqlalchemy import (
+    Float,
+    ForeignKey,
+    Index,
+    Integer,
+    LargeBinary,
+    String,
+    UniqueConstraint,
+)
+from sqlalchemy.orm import Mapped, mapped_column
+
+from app.db.base import ID_LENGTH, Base, CreatedAtMixin, UTCDateTime, new_id, utcnow
+
+
+class City(CreatedAtMixin, Base):
+    __tablename__ = "cities"
+
+    id: Mapped[str] = mapped_column(String(ID_LENGTH), primary_key=True, default=new_id)
+    name: Mapped[str] = mapped_column(String(200))
+    center_lon: Mapped[float | None] = mapped_column(Float)
+    center_lat: Mapped[float | None] = mapped_column(Float)
+    center_source: Mapped[str | None] = mapped_column(String(16))
+    building_version: Mapped[int] = mapped_column(Integer, default=0)
+    building_count: Mapped[int] = mapped_column(Integer, default=0)
+    updated_at: Mapped[datetime] = mapped_column(UTCDateTime(), default=utcnow)
+
+
+class BuildingVersion(CreatedAtMixin, Base):
+    """One upload. Rows of older versions are pruned, but the version row stays as history."""
+
+    __tablename__ = "building_versions"
+    __table_args__ = (UniqueConstraint("city_id", "version"),)
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True, autoincrement=True)
+    city_id: Mapped[str] = mapped_column(
+        String(ID_LENGTH), ForeignKey("cities.id", ondelete="CASCADE"), index=True
+    )
+    version: Mapped[int] = mapped_column(Integer)
+    building_count: Mapped[int] = mapped_column(Integer)
+    skipped_count: Mapped[int] = mapped_column(Integer, default=0)
+
+
+class BuildingRecord(Base):
+    __tablename__ = "buildings"
+    __table_args__ = (
+        Index("ix_buildings_version_feature", "version_id", "feature_index", unique=True),
+    )
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True, autoincrement=True)
+    version_id: Mapped[int] = mapped_column(
+        Integer, ForeignKey("building_versions.id", ondelete="CASCADE")
+    )
+    feature_index: Mapped[int] = mapped_column(Integer)
+    building_id: Mapped[str] = mapped_column(String(200))
+    height_m: Mapped[float] = mapped_column(Float)
+    height_source: Mapped[str] = mapped_column(String(16))
+    geometry_wkb: Mapped[bytes] = mapped_column(LargeBinary)
+    footprint_wkb: Mapped[bytes] = mapped_column(LargeBinary)

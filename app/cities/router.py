@@ -1,0 +1,164 @@
+"""HTTP endpoints of cities and their buildings. Thin: parse, call the service, render."""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+from fastapi import APIRouter, Depends, Path, Query, Request, status
+from fastapi.concurrency import run_in_threadpool
+
+from app.cities.buildings import BuildingService
+from app.cities.geojson_import import HeightRule
+from app.cities.schemas import (
+    UPLOAD_BODY_SCHEMA,
+    BuildingCollection,
+    BuildingUploadResult,
+    CityCreate,
+    CityOut,
+    CityPage,
+)
+from app.cities.service import CityService
+from app.common.json_body import decode_json
+from app.common.pagination import Paging
+from app.common.responses import GeoJSONResponse
+from app.deps import ResourcesDep, SessionDep
+from app.errors import problem_responses
+
+router = APIRouter(prefix="/v1/cities", tags=["cities"])
+
+CityId = Annotated[str, Path(max_length=64, description="The city's id.")]
+
+
+def city_service(session: SessionDep, resources: ResourcesDep) -> CityService:
+    return CityService(session, resources)
+
+
+def building_service(session: SessionDep, resources: ResourcesDep) -> BuildingService:
+    return BuildingService(session, resources)
+
+
+Cities = Annotated[CityService, Depends(city_service)]
+Buildings = Annotated[BuildingService, Depends(building_service)]
+
+
+@router.post("", status_code=status.HTTP_201_CREATED, responses=problem_responses(400, 422))
+def create_city(body: CityCreate, cities: Cities) -> CityOut:
+    """Create a city. Give `center` to fix its local projection now; otherwise the first
+    building upload fixes it."""
+    return cities.create(body)
+
+
+@router.get("", responses=problem_responses(422))
+def list_cities(cities: Cities, page: Paging) -> CityPage:
+    return cities.page(page)
+
+
+@router.get("/{city_id}", responses=problem_responses(404))
+def get_city(city_id: CityId, cities: Cities) -> CityOut:
+    return cities.get(city_id)
+
+
+@router.delete(
+    "/{city_id}", status_code=status.HTTP_204_NO_CONTENT, responses=problem_responses(404)
+)
+def delete_city(city_id: CityId, cities: Cities) -> None:
+    """Delete a city with its buildings, stations and plans."""
+    cities.delete(city_id)
+
+
+@router.put(
+    "/{city_id}/buildings",
+    responses=problem_responses(400, 404, 422),
+    openapi_extra={
+        "requestBody": {
+            "required": True,
+            "content": {
+                "application/geo+json": {"schema": UPLOAD_BODY_SCHEMA},
+                "application/json": {"schema": UPLOAD_BODY_SCHEMA},
+            },
+        }
+    },
+)
+async def upload_buildings(
+    city_id: CityId,
+    request: Request,
+    buildings: Buildings,
+    resources: ResourcesDep,
+    height_property: Annotated[
+        str,
+        Query(
+            max_length=100,
+            description="Property holding the height in metres above the ground.",
+        ),
+    ] = "height",
+    levels_property: Annotated[
+        str,
+        Query(
+            max_length=100,
+            description="Property holding the number of storeys, used when the height is missing "
+            "(times PLANNER_STOREY_HEIGHT_M, 3 m by default).",
+        ),
+    ] = "building:levels",
+    default_height_m: Annotated[
+        float | None,
+        Query(
+            gt=0,
+            le=1000,
+            allow_inf_nan=False,
+            description="Height for features with neither; without it such a feature is invalid. "
+            "A missing height is never taken as zero.",
+        ),
+    ] = None,
+    id_property: Annotated[
+        str | None,
+        Query(
+            max_length=100,
+            description="Property holding each building's id (default: the Feature's `id`, then "
+            "`properties.id`, then the feature's index).",
+        ),
+    ] = None,
+    on_invalid: Annotated[
+        Literal["reject", "skip"],
+        Query(
+            description="`reject` (default): any invalid feature gives 422 listing every one and "
+            "stores nothing. `skip`: store the valid ones and list the rest.",
+        ),
+    ] = "reject",
+) -> BuildingUploadResult:
+    """Replace the city's buildings with a new version, atomically. Overlapping outlines and
+    building parts are accepted as they are."""
+    body = await request.body()
+    settings = resources.settings
+    rule = HeightRule(
+        height_property,
+        levels_property,
+        settings.storey_height_m,
+        default_height_m,
+        settings.max_building_height_m,
+    )
+    return await run_in_threadpool(
+        lambda: buildings.upload(
+            city_id, decode_json(body), rule, id_property, on_invalid == "skip"
+        )
+    )
+
+
+@router.get(
+    "/{city_id}/buildings",
+    response_class=GeoJSONResponse,
+    responses=problem_responses(404, 409, 422),
+)
+def get_buildings(
+    city_id: CityId,
+    buildings: Buildings,
+    page: Paging,
+    safety_distance_m: Annotated[
+        float,
+        Query(
+            gt=0, le=100, allow_inf_nan=False, description="Safety distance of the envelopes shown."
+        ),
+    ] = 5.0,
+) -> BuildingCollection:
+    """The current buildings as a FeatureCollection (WGS84; heights in metres above ground),
+    each with the envelope the planner fits around it."""
+    return buildings.page(city_id, page, safety_distance_m)

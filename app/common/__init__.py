@@ -1,0 +1,1 @@
+"""Schemas and helpers shared by the domains: GeoJSON positions and pagination."""

@@ -1,0 +1,27 @@
+"""Request-scoped dependencies shared by the routers: the database session and app resources."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from typing import Annotated
+
+from fastapi import Depends, Request
+from sqlalchemy.orm import Session
+
+from app.resources import Resources
+
+
+def get_session(request: Request) -> Iterator[Session]:
+    """One session per request; services commit explicitly, anything uncommitted is rolled
+    back when the session closes."""
+    with request.app.state.resources.sessionmaker() as session:
+        yield session
+
+
+def get_resources(request: Request) -> Resources:
+    resources: Resources = request.app.state.resources
+    return resources
+
+
+SessionDep = Annotated[Session, Depends(get_session)]
+ResourcesDep = Annotated[Resources, Depends(get_resources)]

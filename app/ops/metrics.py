@@ -1,0 +1,77 @@
+"""Prometheus metrics of one app instance, in a registry of its own (so several apps in one
+test process do not collide), and the ASGI middleware that times every request."""
+
+from __future__ import annotations
+
+import time
+
+from prometheus_client import CollectorRegistry, Counter, Gauge, Histogram
+from starlette.types import ASGIApp, Message, Receive, Scope, Send
+
+PLANNING_BUCKETS_S = (0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1, 2.5, 5, 10, 20, 30, 60)
+
+
+class Metrics:
+    def __init__(self) -> None:
+        self.registry = CollectorRegistry()
+        self.request_duration = Histogram(
+            "planner_http_request_duration_seconds",
+            "HTTP request duration by method, route template and status.",
+            ["method", "route", "status"],
+            registry=self.registry,
+        )
+        self.paths = Counter(
+            "planner_paths_total",
+            "POST /v1/paths answers by outcome.",
+            ["outcome"],
+            registry=self.registry,
+        )
+        self.plans = Counter(
+            "planner_plans_total",
+            "POST /v1/plans answers by outcome.",
+            ["outcome"],
+            registry=self.registry,
+        )
+        self.planning_duration = Histogram(
+            "planner_planning_duration_seconds",
+            "Time spent in the planning core, by kind (path or plan).",
+            ["kind"],
+            buckets=PLANNING_BUCKETS_S,
+            registry=self.registry,
+        )
+        self.buildings_loaded = Gauge(
+            "planner_buildings_loaded",
+            "Buildings held in the in-memory obstacle indexes.",
+            registry=self.registry,
+        )
+
+
+class RequestTimer:
+    """Times each HTTP request and labels it with the route template (`/v1/cities/{city_id}`),
+    not the raw path, so the label set stays bounded. Unrouted paths are labelled `unmatched`."""
+
+    def __init__(self, app: ASGIApp, metrics: Metrics) -> None:
+        self.app = app
+        self.metrics = metrics
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        if scope["type"] != "http":
+            await self.app(scope, receive, send)
+            return
+        started = time.perf_counter()
+        status = 500
+
+        async def send_wrapper(message: Message) -> None:
+            nonlocal status
+            if message["type"] == "http.response.start":
+                status = message["status"]
+            await send(message)
+
+        try:
+            await self.app(scope, receive, send_wrapper)
+        finally:
+            route = scope.get("route")
+            template = getattr(route, "path", None) or "unmatched"
+            self.metrics.request_duration.labels(scope["method"], template, str(status)).observe(
+                time.perf_counter() - started
+            )

@@ -1,0 +1,1 @@
+"""Paths: one planned leg between two positions in a city."""

@@ -1,0 +1,85 @@
+"""One leg: load the city version, project, plan off the event loop, render as GeoJSON."""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+from sqlalchemy.orm import Session
+
+from app.common.geojson import ALTITUDE_REFERENCE
+from app.errors import (
+    ErrorItem,
+    PlanningFailed,
+    PlanningTimeout,
+    UnprocessableError,
+)
+from app.paths.geometry import line_string
+from app.paths.schemas import PathRequest, leg_params
+from app.planning import FAILURE_CODES, check_payload, load_context, local_point
+from app.resources import Resources
+from core.leg_planner import plan_leg
+from core.model import LegFailure, PlanningParams, PlanningTimeoutError
+
+
+class PathService:
+    def __init__(self, session: Session, resources: Resources) -> None:
+        self.session = session
+        self.resources = resources
+
+    def plan(self, request: PathRequest) -> dict[str, Any]:
+        """The path as a GeoJSON Feature (a dict, rendered without re-validation: thousands
+        of positions)."""
+        metrics = self.resources.metrics
+        try:
+            feature = self._plan(request)
+        except UnprocessableError as error:
+            metrics.paths.labels(error.code).inc()
+            raise
+        metrics.paths.labels("ok").inc()
+        return feature
+
+    def _plan(self, request: PathRequest) -> dict[str, Any]:
+        settings = self.resources.settings
+        context = load_context(self.session, self.resources, request)
+        check_payload(request.payload_kg, context.vehicle)
+        model = context.model
+        start = local_point(model, request.start, settings.max_city_radius_m, "start")
+        goal = local_point(model, request.goal, settings.max_city_radius_m, "goal")
+        try:
+            params = PlanningParams(**leg_params(request.options, settings.planning_time_budget_s))
+        except ValueError as exc:
+            raise UnprocessableError(str(exc)) from exc
+        began = time.perf_counter()
+        try:
+            result = plan_leg(start, goal, model.index, context.vehicle, params, request.payload_kg)
+        except PlanningTimeoutError as exc:
+            raise PlanningTimeout(str(exc)) from exc
+        finally:
+            self.resources.metrics.planning_duration.labels("path").observe(
+                time.perf_counter() - began
+            )
+        if isinstance(result, LegFailure):
+            code = FAILURE_CODES[result.reason]
+            raise PlanningFailed(
+                code,
+                result.message,
+                [ErrorItem(id=result.building_id, reason=code, message=result.message)],
+            )
+        return {
+            "type": "Feature",
+            "altitude_reference": ALTITUDE_REFERENCE,
+            "geometry": line_string(result.samples, model.projection),
+            "properties": {
+                "city_id": model.city_id,
+                "city_version": model.version,
+                "length_m": result.length_m,
+                "energy_wh": result.energy_wh,
+                "duration_s": result.duration_s,
+                "payload_kg": request.payload_kg,
+                "decisions": [
+                    {"action": d.action, "building_id": d.building_id, "reason": d.reason}
+                    for d in result.decisions
+                ],
+            },
+        }

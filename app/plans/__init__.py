@@ -1,0 +1,1 @@
+"""Plans: delivery jobs planned in one city version, stored with their result."""

@@ -1,0 +1,25 @@
+"""The plans table. A plan's result is stored as JSON text as it was answered, so reading a plan
+never replans and never depends on building versions that have since been pruned."""
+
+from __future__ import annotations
+
+from sqlalchemy import ForeignKey, Integer, String, Text
+from sqlalchemy.orm import Mapped, mapped_column
+
+from app.db.base import ID_LENGTH, Base, CreatedAtMixin, new_id
+
+
+class PlanRecord(CreatedAtMixin, Base):
+    __tablename__ = "plans"
+
+    id: Mapped[str] = mapped_column(String(ID_LENGTH), primary_key=True, default=new_id)
+    city_id: Mapped[str] = mapped_column(
+        String(ID_LENGTH), ForeignKey("cities.id", ondelete="CASCADE"), index=True
+    )
+    city_version: Mapped[int] = mapped_column(Integer)
+    vehicle_id: Mapped[str | None] = mapped_column(String(ID_LENGTH))
+    status: Mapped[str] = mapped_column(String(16))
+    request_json: Mapped[str] = mapped_column(Text)
+    summary_json: Mapped[str] = mapped_column(Text)
+    unserved_json: Mapped[str] = mapped_column(Text)
+    route_json: Mapped[str] = mapped_column(Text)

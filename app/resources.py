@@ -1,0 +1,37 @@
+"""What one app instance shares between requests: settings, engine, sessions, the obstacle
+cache and the metrics. Built by the lifespan (or a command) and disposed with the engine."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from sqlalchemy import Engine
+from sqlalchemy.orm import Session, sessionmaker
+
+from app.cities.cache import CityModelCache
+from app.db.engine import build_engine, build_sessionmaker
+from app.db.migrate import head_revision
+from app.ops.metrics import Metrics
+from app.settings import Settings
+
+
+@dataclass
+class Resources:
+    settings: Settings
+    engine: Engine
+    sessionmaker: sessionmaker[Session]
+    city_models: CityModelCache
+    metrics: Metrics
+    head_revision: str | None
+
+
+def build_resources(settings: Settings, metrics: Metrics) -> Resources:
+    engine = build_engine(settings)
+    return Resources(
+        settings=settings,
+        engine=engine,
+        sessionmaker=build_sessionmaker(engine),
+        city_models=CityModelCache(settings.obstacle_cache_size, metrics.buildings_loaded.set),
+        metrics=metrics,
+        head_revision=head_revision(),
+    )

@@ -1,0 +1,39 @@
+"""HTTP endpoints of vehicles."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+from fastapi import APIRouter, Depends, Path, status
+
+from app.common.pagination import Paging
+from app.deps import SessionDep
+from app.errors import problem_responses
+from app.vehicles.schemas import VehicleCreate, VehicleOut, VehiclePage
+from app.vehicles.service import VehicleService
+
+router = APIRouter(prefix="/v1/vehicles", tags=["vehicles"])
+
+
+def vehicle_service(session: SessionDep) -> VehicleService:
+    return VehicleService(session)
+
+
+Vehicles = Annotated[VehicleService, Depends(vehicle_service)]
+VehicleId = Annotated[str, Path(max_length=64)]
+
+
+@router.post("", status_code=status.HTTP_201_CREATED, responses=problem_responses(400, 422))
+def create_vehicle(body: VehicleCreate, vehicles: Vehicles) -> VehicleOut:
+    """Store a vehicle profile; omitted fields take the documented defaults."""
+    return vehicles.create(body)
+
+
+@router.get("", responses=problem_responses(422))
+def list_vehicles(vehicles: Vehicles, page: Paging) -> VehiclePage:
+    return vehicles.page(page)
+
+
+@router.get("/{vehicle_id}", responses=problem_responses(404))
+def get_vehicle(vehicle_id: VehicleId, vehicles: Vehicles) -> VehicleOut:
+    return vehicles.get(vehicle_id)
