@@ -27,7 +27,6 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
-import numpy as np
 import shapely
 import shapely.geometry.polygon
 
@@ -234,11 +233,11 @@ class LegSearch:
     def _exact_conflict(self, points: Sequence[Point3]) -> int | None:
         """The exempt envelope (one that the start or goal lies inside, where tangents to the
         ellipse cannot be drawn) whose exact safety zone the polyline enters, if any."""
-        if not self.exempt:
-            return None
-        samples = _densify(points, 1.0)
-        hit = self.layer.exact_samples_conflict(samples, self.exempt, self.s.hard_grow_m)
-        return None if hit is None else hit[1]
+        for envelope in self.exempt:
+            for p0, p1 in itertools.pairwise(points):
+                if self.layer.exact_segment_conflict(p0, p1, (envelope,), self.s.hard_grow_m):
+                    return envelope
+        return None
 
     def _count_conflicts(self, points: Sequence[Point3]) -> tuple[int, set[int]]:
         seen: set[int] = set()
@@ -594,14 +593,3 @@ class LegSearch:
         for node in chain:
             decisions.extend(node.decisions)
         return SearchResult(tuple(self.shortcut(points)), tuple(decisions))
-
-
-def _densify(points: Sequence[Point3], step_m: float) -> np.ndarray:
-    """Points along the polyline at most `step_m` apart (both ends included)."""
-    chunks = []
-    for p0, p1 in itertools.pairwise(points):
-        n = max(1, math.ceil(math.dist(p0, p1) / step_m))
-        t = np.linspace(0.0, 1.0, n + 1)[:-1, None]
-        chunks.append(np.asarray(p0) + t * (np.asarray(p1) - np.asarray(p0)))
-    chunks.append(np.asarray([points[-1]]))
-    return np.vstack(chunks)

@@ -38,6 +38,8 @@ SPLIT_MIN_SIZE_M = 30.0
 SPLIT_MAX_DEPTH = 3
 SCALAR_CANDIDATES = 24
 """Up to this many candidates a segment query runs in plain Python; beyond, in numpy."""
+GRID_BAND_M = 10.0
+"""Grids are kept per band of roof height, so a query at altitude z meets only taller tops."""
 GRID_CELL_M = 64.0
 GRID_PAD_M = 32.0
 """The scalar queries of the waypoint search go through a uniform grid whose cells list every
@@ -161,21 +163,36 @@ class EnvelopeLayer:
             for e in envelopes
         ]
         self._tree = shapely.STRtree(boxes)
-        self._grid = _Grid(self.cx, self.cy, self.a, GRID_CELL_M, GRID_PAD_M)
-        self._exact: dict[int, Polygon | MultiPolygon] = {}
+        self._grids: dict[float, _Grid] = {}
+        self._grid_lock = threading.Lock()
+        self._exact: dict[tuple[int, float], Polygon | MultiPolygon] = {}
         self._exact_lock = threading.Lock()
 
     def __len__(self) -> int:
         return len(self.envelopes)
 
     # -- broad phase -------------------------------------------------------------------------
-    def near_segment(self, p0: Sequence[float], p1: Sequence[float], grow_m: float) -> np.ndarray:
-        """Indices of envelopes whose bounding box comes within `grow_m` of the segment (xy)."""
+    def _grid_above(self, min_top_m: float) -> _Grid:
+        """The grid of the envelopes whose top exceeds `min_top_m` (rounded down to a band):
+        at cruise altitude the many low buildings of a city never become candidates."""
+        band = max(0.0, math.floor(min_top_m / GRID_BAND_M) * GRID_BAND_M)
+        with self._grid_lock:
+            grid = self._grids.get(band)
+            if grid is None:
+                members = np.flatnonzero(self.top > band)
+                grid = _Grid(members, self.cx, self.cy, self.a, GRID_CELL_M, GRID_PAD_M)
+                self._grids[band] = grid
+            return grid
+
+    def near_segment(self, p0: Sequence[float], p1: Sequence[float], grow_m: float,
+                     min_top_m: float = 0.0) -> np.ndarray:
+        """Indices of envelopes whose bounding box comes within `grow_m` of the segment (xy),
+        among those whose top exceeds `min_top_m` (and maybe a few lower ones)."""
         if len(self.envelopes) == 0:
             return np.zeros(0, dtype=np.int64)
         if grow_m <= GRID_PAD_M:
-            return np.asarray(sorted(self._grid.along(p0[0], p0[1], p1[0], p1[1])),
-                              dtype=np.int64)
+            grid = self._grid_above(min_top_m)
+            return np.asarray(sorted(grid.along(p0[0], p0[1], p1[0], p1[1])), dtype=np.int64)
         if abs(p0[0] - p1[0]) < 1e-12 and abs(p0[1] - p1[1]) < 1e-12:
             geometry: BaseGeometry = shapely.Point(p0[0], p0[1])
         else:
@@ -230,7 +247,8 @@ class EnvelopeLayer:
         """Every envelope the segment enters, ordered by where it enters (among `only`, when
         given)."""
         idx = (np.asarray(only, dtype=np.int64) if only is not None
-               else self.near_segment(p0, p1, grow_m))
+               else self.near_segment(p0, p1, grow_m,
+                                      min(float(p0[2]), float(p1[2])) - grow_top_m))
         skipped = set(skip)
         if skipped:
             idx = np.array([i for i in idx if int(i) not in skipped], dtype=np.int64)
@@ -351,7 +369,7 @@ class EnvelopeLayer:
             return []
         x, y, z = float(point[0]), float(point[1]), float(point[2])
         if grow_m <= GRID_PAD_M:
-            found = sorted(self._grid.along(x, y, x, y))
+            found = sorted(self._grid_above(z - grow_top_m).along(x, y, x, y))
         else:
             found = self._tree.query(shapely.Point(x, y), predicate="dwithin",
                                      distance=grow_m + 1e-6).tolist()
@@ -368,14 +386,16 @@ class EnvelopeLayer:
         return inside
 
     # -- exact zones for envelopes the planner has to start or end inside ---------------------
-    def exact_zone(self, envelope: int) -> Polygon | MultiPolygon:
-        """The part's footprint grown by r: the exact keep-out outline below the top."""
+    def exact_zone(self, envelope: int, grow_m: float = 0.0) -> Polygon | MultiPolygon:
+        """The part's footprint grown by r (and `grow_m`): the exact keep-out outline below
+        the top. Built on first use and kept, prepared for fast repeated tests."""
+        key = (envelope, round(grow_m, 6))
         with self._exact_lock:
-            zone = self._exact.get(envelope)
+            zone = self._exact.get(key)
             if zone is None:
-                zone = self.parts[envelope].buffer(self.safety_distance_m, quad_segs=16)
+                zone = self.parts[envelope].buffer(self.safety_distance_m + grow_m, quad_segs=8)
                 shapely.prepare(zone)
-                self._exact[envelope] = zone
+                self._exact[key] = zone
             return zone
 
     def exact_samples_conflict(
@@ -384,17 +404,36 @@ class EnvelopeLayer:
         """First sample inside the exact zone (grown by `grow_m`) of one of `envelopes`."""
         best: tuple[int, int] | None = None
         for envelope in envelopes:
-            zone = self.exact_zone(envelope)
-            if grow_m > 0:
-                zone = zone.buffer(grow_m, quad_segs=4)
             below = samples[:, 2] < self.top[envelope] + grow_m
             if not below.any():
                 continue
+            zone = self.exact_zone(envelope, grow_m)
             inside = shapely.contains_xy(zone, samples[:, 0], samples[:, 1]) & below
             hits = np.flatnonzero(inside)
             if len(hits) and (best is None or hits[0] < best[0]):
                 best = (int(hits[0]), envelope)
         return best
+
+    def exact_segment_conflict(self, p0: Sequence[float], p1: Sequence[float],
+                               envelopes: Iterable[int], grow_m: float) -> bool:
+        """Whether the straight segment enters the exact zone (grown by `grow_m`) of one of
+        `envelopes` below its top: one prepared intersection test per envelope."""
+        z0, z1 = float(p0[2]), float(p1[2])
+        for envelope in envelopes:
+            top = float(self.top[envelope]) + grow_m
+            if z0 >= top and z1 >= top:
+                continue
+            # The part of the segment below the top.
+            t0, t1 = 0.0, 1.0
+            if abs(z1 - z0) > 1e-12:
+                tz = (top - z0) / (z1 - z0)
+                t0, t1 = (0.0, min(1.0, tz)) if z1 > z0 else (max(0.0, tz), 1.0)
+            a = (p0[0] + t0 * (p1[0] - p0[0]), p0[1] + t0 * (p1[1] - p0[1]))
+            b = (p0[0] + t1 * (p1[0] - p0[0]), p0[1] + t1 * (p1[1] - p0[1]))
+            piece = shapely.LineString([a, b]) if a != b else shapely.Point(a)
+            if self.exact_zone(envelope, grow_m).intersects(piece):
+                return True
+        return False
 
 
 class ObstacleIndex:
@@ -447,12 +486,13 @@ class _Grid:
     """A uniform grid over envelope boxes (centre +- semi-major, padded): the broad phase of
     scalar segment and point queries."""
 
-    def __init__(self, cx: FloatArray, cy: FloatArray, radius: FloatArray, cell_m: float,
-                 pad_m: float) -> None:
+    def __init__(self, members: np.ndarray, cx: FloatArray, cy: FloatArray, radius: FloatArray,
+                 cell_m: float, pad_m: float) -> None:
         self.cell = cell_m
         self.cells: dict[tuple[int, int], list[int]] = {}
-        for i, (x, y, r) in enumerate(zip(cx.tolist(), cy.tolist(), radius.tolist(),
-                                          strict=True)):
+        ids = members.tolist()
+        for i, x, y, r in zip(ids, cx[members].tolist(), cy[members].tolist(),
+                              radius[members].tolist(), strict=True):
             reach = r + pad_m
             for gx in range(math.floor((x - reach) / cell_m), math.floor((x + reach) / cell_m) + 1):
                 for gy in range(math.floor((y - reach) / cell_m),

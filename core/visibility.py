@@ -28,6 +28,8 @@ CORRIDOR_SHARE = 0.3
 """Envelopes within CORRIDOR_MIN_M (or this share of the leg's length, if more) of the
 straight line take part."""
 REPARENT_TRIES = 8
+MAX_EDGE_M = 250.0
+"""Longest edge the graph search relaxes (the result is pulled taut with longer ones)."""
 """How many alternative predecessors a node whose edge proved blocked may try."""
 
 
@@ -69,15 +71,10 @@ def shortest_level_path(
             # An end inside a grown ellipse (a node in a neighbour's margin): hold that
             # envelope to the hard margin only.
             hit = layer.first_segment_conflict(p0, p1, hard_grow_m, top_margin_m, skip=skip)
-        if hit is None and skip:
-            # Envelopes the start or goal lies inside are skipped above: hold the edge to
-            # their buildings' exact zones instead.
-            length = math.dist(p0, p1)
-            count = max(2, math.ceil(length) + 1)
-            samples = np.linspace(p0, p1, count)
-            if layer.exact_samples_conflict(samples, skip, hard_grow_m) is None:
-                return True
-        elif hit is None:
+        if hit is None and not (
+                skip and layer.exact_segment_conflict(p0, p1, skip, hard_grow_m)):
+            # (Envelopes the start or goal lies inside are skipped above: the edge is held
+            # to their buildings' exact zones instead.)
             return True
         blocked.add((a, b))
         return False
@@ -99,14 +96,25 @@ def shortest_level_path(
         if v == goal_index:
             break
         step = np.hypot(xy[:, 0] - xy[v, 0], xy[:, 1] - xy[v, 1])
-        better = (~closed) & (g[v] + step < g - 1e-9)
+        # Short edges only: in a dense city long ones are nearly always blocked, and each
+        # costs a check against every envelope along it; the path is pulled taut afterwards.
+        better = (~closed) & (step <= MAX_EDGE_M) & (g[v] + step < g - 1e-9)
         g[better] = g[v] + step[better]
         parent[better] = v
         verified[better] = False
     path = [goal_index]
     while path[-1] != 0:
         path.append(int(parent[path[-1]]))
-    return [(float(xy[i, 0]), float(xy[i, 1])) for i in reversed(path)]
+    path.reverse()
+    taut = [path[0]]
+    k = 0
+    while k < len(path) - 1:
+        far = len(path) - 1
+        while far > k + 1 and not free(path[k], path[far]):
+            far -= 1
+        taut.append(path[far])
+        k = far
+    return [(float(xy[i, 0]), float(xy[i, 1])) for i in taut]
 
 
 def _reparent(v: int, xy: np.ndarray, g: np.ndarray, parent: np.ndarray, verified: np.ndarray,
