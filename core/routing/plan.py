@@ -18,9 +18,11 @@ from __future__ import annotations
 import itertools
 import time
 from collections.abc import Callable
+from dataclasses import replace
 
 import numpy as np
 
+from core.energy import path_energy_wh
 from core.leg_planner import plan_leg
 from core.model import (
     FailureReason,
@@ -103,6 +105,7 @@ class _Planner:
              *((s.x_m, s.y_m) for s in job.stations)], dtype=float).reshape(-1, 2)
         self.fixed, self.per_kg = estimate_matrices(self.xy, vehicle, params)
         self.legs: dict[tuple[int, int, float], LegResult | LegFailure] = {}
+        self.flown_between: dict[tuple[int, int], LegResult | LegFailure] = {}
         self.unserved: dict[int, Unserved] = {}
         self.flown: set[tuple[int, int]] = set()
 
@@ -172,11 +175,20 @@ class _Planner:
         if key not in self.legs:
             if time.monotonic() > self.deadline:
                 raise PlanningTimeoutError("time budget ran out while planning legs")
-            start = (float(self.xy[i, 0]), float(self.xy[i, 1]), 0.0)
-            goal = (float(self.xy[j, 0]), float(self.xy[j, 1]), 0.0)
             carried = min(max(payload, 0.0), self.vehicle.max_payload_kg)
-            leg = self.leg_planner(start, goal, self.obstacles, self.vehicle, self.params,
-                                   carried)
+            flown = self.flown_between.get((i, j))
+            if flown is not None:
+                # Every term of the energy formula is proportional to the mass on board, so
+                # the best path between two stops does not depend on the payload: fly the
+                # same one and only weigh it again.
+                leg: LegResult | LegFailure = flown if isinstance(flown, LegFailure) else replace(
+                    flown, energy_wh=path_energy_wh(flown.samples, self.vehicle, carried))
+            else:
+                start = (float(self.xy[i, 0]), float(self.xy[i, 1]), 0.0)
+                goal = (float(self.xy[j, 0]), float(self.xy[j, 1]), 0.0)
+                leg = self.leg_planner(start, goal, self.obstacles, self.vehicle, self.params,
+                                       carried)
+                self.flown_between[(i, j)] = leg
             self.legs[key] = leg
             self.learn(i, j, payload, leg)
         return self.legs[key]
