@@ -180,6 +180,11 @@ def plan_leg(
             return _failure(reason, f"the {name} is {clearance:.2f} m from a building, "
                             f"inside the safety distance of {r} m", obstacles, nearest)
 
+    if math.dist(s, g) < 1e-6:
+        samples = np.asarray([s, g], dtype=float)
+        return _finish(samples, (Configuration(*s), Configuration(*g)),
+                       (Decision("direct", None, "the start and the goal coincide"),),
+                       obstacles, vehicle, params, payload_kg)
     layer = obstacles.layer(r)
     hard = _hard_margin(params)
     cruise = params.cruise_altitude_m

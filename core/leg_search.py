@@ -191,7 +191,9 @@ class LegSearch:
             return points
         dz = target[2] - p[2]
         if abs(dz) < 1e-6:
-            return [target]
+            # Level below cruise altitude only where the vehicle already is (never a hop
+            # along the ground in place of climbing out).
+            return [target] if p[2] >= self.s.cruise_altitude_m - 1e-6 else None
         slope = self.climb_slope if dz > 0 else self.descent_slope
         if abs(dz) / slope + self.arc_room <= dh:
             return [target]

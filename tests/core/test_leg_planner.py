@@ -176,3 +176,14 @@ def test_leg_is_deterministic() -> None:
     assert isinstance(a, LegResult) and isinstance(b, LegResult)
     np.testing.assert_array_equal(a.samples, b.samples)
     assert math.isclose(a.energy_wh, b.energy_wh)
+
+
+@pytest.mark.parametrize("vehicle", [VTOL, FIXED_WING], ids=["vtol", "fixed_wing"])
+def test_coinciding_start_and_goal_is_an_empty_leg(vehicle: Vehicle) -> None:
+    result = _assert_verified(_plan([], (10, 10, 0), (10, 10, 0), vehicle), [], vehicle)
+    assert result.length_m == 0.0 and result.energy_wh == 0.0
+
+
+def test_fixed_wing_short_hop_climbs_instead_of_skimming_the_ground() -> None:
+    result = _assert_verified(_plan([], (0, 0, 0), (1, 0, 0), FIXED_WING), [], FIXED_WING)
+    assert result.report.max_altitude_m >= PARAMS.cruise_altitude_m - 1e-6
