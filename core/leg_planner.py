@@ -58,7 +58,7 @@ envelope."""
 SEARCH_EXPANSIONS = 1500
 FALLBACK_SHARE = 0.4
 """Share of the remaining budget each altitude of the visibility-graph fallback may use."""
-GLIDE_EXPANSIONS = 400
+GLIDE_EXPANSIONS = 250
 FIXED_WING_ATTEMPTS = (("glide", 0.3), ("glide-first", 0.3), ("helix", 0.3), ("glide", 0.8),
                        ("helix", 0.8), ("helix", 1.6))
 """A fixed-wing vehicle first tries to climb out and glide in on straight slopes; where there
