@@ -20,6 +20,7 @@ import itertools
 import math
 import time
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -52,20 +53,50 @@ from core.visibility import shortest_level_path
 VERIFY_SLACK_M = 0.2
 """Extra distance a start or goal must keep beyond r, so that the verifier's conservative
 bound (it densifies the path and subtracts half its spacing) still passes next to it."""
-MARGIN_SCHEDULE = (0.3, 0.8, 1.6)
-"""Search margins, in horizontal turning radii, tried in turn when the rounded path touches an
-envelope."""
 SEARCH_EXPANSIONS = 1500
 FALLBACK_SHARE = 0.4
 """Share of the remaining budget each altitude of the visibility-graph fallback may use."""
-GLIDE_EXPANSIONS = 250
-FIXED_WING_ATTEMPTS = (("glide", 0.3), ("glide-first", 0.3), ("helix", 0.3), ("glide", 0.8),
-                       ("helix", 0.8), ("helix", 1.6))
-"""A fixed-wing vehicle first tries to climb out and glide in on straight slopes; where there
-is no room for them, it climbs and descends in a helix over the start and the goal. A glide
-that best-first search cannot close within its few expansions is tried once more depth first
-("glide-first": the paper's ordering, which commits to a way through quickly), since a glide,
-where one exists, is shorter than the helices."""
+
+
+@dataclass(frozen=True)
+class _Attempt:
+    """One way of flying the leg's ends, with the search margin (in turning radii).
+
+    `start`: "vertical" (straight up), "climb" (a straight climb-out within the pitch limit) or
+    "helix" (climbing turns over the start); `end`: "vertical", "glide" or "helix" likewise.
+    `order` overrides the search strategy ("paper": depth first, which commits to a way
+    through quickly where best-first search would exhaust its few expansions)."""
+
+    start: str
+    end: str
+    factor: float
+    order: str | None = None
+    expansions: int = 0
+
+    @property
+    def column_goal(self) -> bool:
+        return self.end != "glide"
+
+    @property
+    def over_start(self) -> bool:
+        """Whether the vehicle can gain height over its start point without moving on."""
+        return self.start != "climb"
+
+
+VERTICAL_ATTEMPTS = tuple(_Attempt("vertical", "vertical", f) for f in (0.3, 0.8, 1.6))
+FIXED_WING_ATTEMPTS = (
+    _Attempt("climb", "glide", 0.3, expansions=250),
+    _Attempt("climb", "glide", 0.3, order="paper", expansions=250),
+    _Attempt("climb", "helix", 0.3, expansions=250),
+    _Attempt("helix", "glide", 0.3, expansions=250),
+    _Attempt("helix", "helix", 0.3),
+    _Attempt("climb", "glide", 0.8, expansions=250),
+    _Attempt("helix", "helix", 0.8),
+    _Attempt("helix", "helix", 1.6),
+)
+"""A fixed-wing vehicle first tries to climb out and glide in on straight slopes (shortest,
+where there is room); then a helix at whichever end has no room for a slope; then helices at
+both. Glides get few expansions: one that does not fit shows quickly."""
 
 
 def _hard_margin(params: PlanningParams) -> float:
@@ -189,21 +220,14 @@ def plan_leg(
     hard = _hard_margin(params)
     cruise = params.cruise_altitude_m
     last: LegFailure | None = None
-    attempts = (tuple(("vertical", f) for f in MARGIN_SCHEDULE) if vehicle.vertical_takeoff
-                else FIXED_WING_ATTEMPTS)
-    for mode, factor in attempts:
-        grow = hard + factor * vehicle.min_turn_radius_m
-        order = "paper" if mode == "glide-first" else strategy
-        if mode == "glide-first":
-            if strategy == "paper":
-                continue
-            mode = "glide"
-        if mode == "glide":
-            node_start: Point3 = (s[0], s[1], s[2])
-            search_goal = SearchGoal(g[0], g[1], g[2], column=False)
-        else:
-            node_start = (s[0], s[1], max(s[2], cruise))
-            search_goal = SearchGoal(g[0], g[1], g[2], column=True)
+    attempts = VERTICAL_ATTEMPTS if vehicle.vertical_takeoff else FIXED_WING_ATTEMPTS
+    for attempt in attempts:
+        if attempt.order == strategy:
+            continue  # the same search as an earlier attempt
+        grow = hard + attempt.factor * vehicle.min_turn_radius_m
+        node_start: Point3 = ((s[0], s[1], s[2]) if attempt.start == "climb"
+                              else (s[0], s[1], max(s[2], cruise)))
+        search_goal = SearchGoal(g[0], g[1], g[2], column=attempt.column_goal)
         exempt = frozenset(
             layer.containing((s[0], s[1], 0.0), grow, hard)
             + layer.containing((g[0], g[1], 0.0), grow, hard)
@@ -212,14 +236,14 @@ def plan_leg(
             vehicle=vehicle, payload_kg=payload_kg, cruise_altitude_m=cruise,
             max_altitude_m=params.max_altitude_m, grow_m=grow, hard_grow_m=hard,
             top_margin_m=hard + 1.0, allow_fly_over=params.allow_fly_over,
-            strategy=order, deadline=deadline,
-            # A glide that does not fit shows quickly; the helix after it rarely fails.
-            max_expansions=GLIDE_EXPANSIONS if mode == "glide" else SEARCH_EXPANSIONS,
+            strategy=attempt.order or strategy, deadline=deadline,
+            max_expansions=attempt.expansions or SEARCH_EXPANSIONS,
         )
         ids = [b.id for b in obstacles.buildings]
-        found = LegSearch(layer, ids, node_start, search_goal, settings, exempt=exempt).run()
+        found = LegSearch(layer, ids, node_start, search_goal, settings, exempt=exempt,
+                          climb_over_start=attempt.over_start).run()
         if (isinstance(found, SearchFailure) and found.reason is FailureReason.BLOCKED
-                and mode != "glide"):
+                and attempt.over_start and attempt.column_goal):
             found = _level_fallback(layer, node_start, g, settings, exempt,
                                     climb_anywhere_over_start=True) or found
         if isinstance(found, SearchFailure):
@@ -231,16 +255,18 @@ def plan_leg(
             last = failure
             continue
         points = list(found.points)
-        if mode == "vertical":
+        if attempt.start == "vertical":
             # The search may have climbed straight up over the start (to fly over a building
             # beside it): that is part of the take-off.
             while len(points) > 1 and points[1][:2] == points[0][:2]:
                 points.pop(0)
             node_start = points[0]
-        if mode != "glide":
+        if attempt.column_goal:
             points.append((g[0], g[1], points[-1][2]))
-        if mode == "helix":
-            points = [s, *points, g]
+        if attempt.start == "helix":
+            points.insert(0, s)
+        if attempt.end == "helix":
+            points.append(g)
         flown = _dedupe(points)
         smoothed = _smooth(flown, vehicle, params.sample_step_m) if len(flown) > 1 else (
             np.asarray([flown[0]]), tuple(_configurations(flown, vehicle)))
@@ -253,7 +279,7 @@ def plan_leg(
                                 "the planning time budget ran out", obstacles, None)
             continue
         samples, poses = smoothed
-        if mode == "vertical":
+        if attempt.start == "vertical":
             up = _vertical(s[0], s[1], s[2], node_start[2], params.sample_step_m)
             down = _vertical(g[0], g[1], samples[-1, 2], g[2], params.sample_step_m)
             samples = np.vstack([up[:-1], samples, down[1:]])

@@ -129,6 +129,7 @@ class LegSearch:
         settings: SearchSettings,
         *,
         exempt: frozenset[int],
+        climb_over_start: bool,
     ) -> None:
         self.layer = layer
         self.building_ids = building_ids
@@ -136,6 +137,7 @@ class LegSearch:
         self.goal = goal
         self.s = settings
         self.exempt = exempt
+        self.climb_over_start = climb_over_start
         vehicle = settings.vehicle
         self.rates = energy_rates(vehicle, settings.payload_kg)
         self.climb_slope = math.tan(SLOPE_USE * vehicle.max_climb_rad)
@@ -166,8 +168,9 @@ class LegSearch:
         """
         dx, dy = target[0] - p[0], target[1] - p[1]
         dh = math.hypot(dx, dy)
-        if self.goal.column and target[2] > p[2] + 1e-6 and p[:2] == self.start[:2]:
-            # A vertical take-off vehicle still over its start climbs straight up.
+        if self.climb_over_start and target[2] > p[2] + 1e-6 and p[:2] == self.start[:2]:
+            # Still over its start, a vehicle that climbs vertically (or in a helix) gains
+            # the height where it is.
             return [(p[0], p[1], target[2]), target]
         level = max(p[2], target[2], self.s.cruise_altitude_m)
         rise, drop = level - p[2], level - target[2]

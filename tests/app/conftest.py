@@ -14,6 +14,8 @@ import pytest
 from fastapi.testclient import TestClient
 from sqlalchemy import Engine, delete, text
 
+from app.auth.schemas import ROLES, KeyCreate
+from app.auth.service import KeyService
 from app.db.engine import build_engine
 from app.db.migrate import upgrade_to_head
 from app.db.models import Base
@@ -84,11 +86,41 @@ def make_client(settings: Settings) -> Iterator[Callable[..., TestClient]]:
         yield make
 
 
+TENANTS = ("default", "other")
+
+
 def _client(settings: Settings) -> Iterator[TestClient]:
+    """A client of a fresh app whose requests carry the admin key of the tenant `default`
+    (admin keys hold every role, so tests of other features need not care about roles).
+    Keys of every role in the tenants `default` and `other` are in `app.state.test_keys`."""
     app = create_app(settings)
     with TestClient(app, raise_server_exceptions=False) as test_client:
+        app.state.test_keys = _make_keys(app)
+        test_client.headers["Authorization"] = f"Bearer {app.state.test_keys['default']['admin']}"
         yield test_client
         _empty_tables(app.state.resources.engine)
+
+
+def _make_keys(app: Any) -> dict[str, dict[str, str]]:
+    keys: dict[str, dict[str, str]] = {}
+    with app.state.resources.sessionmaker() as session:
+        service = KeyService(session)
+        for tenant in TENANTS:
+            keys[tenant] = {
+                role: service.create(KeyCreate(role=role, tenant=tenant)).key for role in ROLES
+            }
+    return keys
+
+
+@pytest.fixture
+def api_keys(client: TestClient) -> dict[str, dict[str, str]]:
+    """`api_keys[tenant][role]`: keys of the `client` fixture's app."""
+    keys: dict[str, dict[str, str]] = client.app.state.test_keys  # type: ignore[attr-defined]
+    return keys
+
+
+def bearer(key: str) -> dict[str, str]:
+    return {"Authorization": f"Bearer {key}"}
 
 
 def _empty_tables(engine: Engine) -> None:

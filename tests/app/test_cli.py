@@ -32,14 +32,29 @@ def _run(database_url: str, *args: str) -> str:
 def test_seed_demo_is_idempotent(tmp_path: Path) -> None:
     url = f"sqlite:///{tmp_path / 'demo.db'}"
     assert "created" in _run(url, "seed-demo")
-    assert "already present" in _run(url, "seed-demo")
+    output = _run(url, "seed-demo", "--print-key")
+    assert "already present" in output
+    key = output.strip().splitlines()[-1].rsplit(" ", 1)[-1]
     with TestClient(create_app(Settings(database_url=url, migrate_on_startup=False))) as client:
+        client.headers["Authorization"] = f"Bearer {key}"
         assert client.get("/readyz").status_code == 200
         city = client.get("/v1/cities/demo").json()
         assert city["building_count"] == 30 and city["building_version"] == 1
         stations = client.get("/v1/cities/demo/charging-stations").json()["features"]
         assert len(stations) == 3
         assert client.get("/v1/vehicles/demo").status_code == 200
+
+
+def test_keys_create_prints_a_working_key_once(tmp_path: Path) -> None:
+    url = f"sqlite:///{tmp_path / 'keys.db'}"
+    _run(url, "seed-demo")
+    key = _run(url, "keys", "create", "--role", "dispatcher", "--tenant", "default").strip()
+    assert key.startswith("uavp_")
+    with TestClient(create_app(Settings(database_url=url, migrate_on_startup=False))) as client:
+        headers = {"Authorization": f"Bearer {key}"}
+        assert client.get("/v1/cities/demo", headers=headers).status_code == 200
+        assert client.post("/v1/vehicles", json={}, headers=headers).status_code == 403
+        assert client.get("/v1/cities/demo").status_code == 401
 
 
 def test_migrate(tmp_path: Path) -> None:

@@ -19,6 +19,7 @@ from app.demo import DEMO_CENTER, demo_buildings, demo_stations
 from tests.app.helpers import min_clearance_m
 
 ROOT = Path(__file__).resolve().parents[2]
+E2E_KEY = "e2e-admin-key-0123456789abcdef"
 
 
 def _free_port() -> int:
@@ -31,7 +32,11 @@ def _free_port() -> int:
 @pytest.fixture
 def server(tmp_path: Path) -> Iterator[str]:
     port = _free_port()
-    environment = {**os.environ, "PLANNER_DATABASE_URL": f"sqlite:///{tmp_path / 'e2e.db'}"}
+    environment = {
+        **os.environ,
+        "PLANNER_DATABASE_URL": f"sqlite:///{tmp_path / 'e2e.db'}",
+        "PLANNER_ADMIN_API_KEY": E2E_KEY,
+    }
     process = subprocess.Popen(
         [
             sys.executable,
@@ -67,7 +72,8 @@ def server(tmp_path: Path) -> Iterator[str]:
 
 
 def test_upload_plan_and_verify_over_http(server: str) -> None:
-    with httpx.Client(base_url=server, timeout=60) as http:
+    headers = {"Authorization": f"Bearer {E2E_KEY}"}
+    with httpx.Client(base_url=server, timeout=60, headers=headers) as http:
         city_id = http.post("/v1/cities", json={"name": "e2e"}).json()["id"]
         buildings = demo_buildings()
         upload = http.put(f"/v1/cities/{city_id}/buildings", json=buildings)

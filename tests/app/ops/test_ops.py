@@ -39,10 +39,14 @@ def test_readyz_when_database_unreachable() -> None:
 
 
 def test_startup_migrates_a_fresh_database(tmp_path: Path) -> None:
-    settings = Settings(database_url=f"sqlite:///{tmp_path / 'var' / 'fresh.db'}")
+    key = "fresh-admin-key-0123456789abcdef"
+    settings = Settings(
+        database_url=f"sqlite:///{tmp_path / 'var' / 'fresh.db'}", admin_api_key=key
+    )
     with TestClient(create_app(settings)) as client:
         assert client.get("/readyz").status_code == 200
-        assert client.post("/v1/cities", json={"name": "x"}).status_code == 201
+        headers = {"Authorization": f"Bearer {key}"}
+        assert client.post("/v1/cities", json={"name": "x"}, headers=headers).status_code == 201
 
 
 def test_metrics_exposition(client: TestClient) -> None:
