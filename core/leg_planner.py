@@ -148,9 +148,11 @@ def _configurations(points: Sequence[Point3], vehicle: Vehicle) -> list[Configur
     return poses
 
 
-def _smooth(points: Sequence[Point3], vehicle: Vehicle, step: float
-            ) -> tuple[FloatArray, tuple[Configuration, ...]] | None:
-    """Samples of the 3D Dubins path through the waypoints, or None where one is missing."""
+def flyable_samples(points: Sequence[Point3], vehicle: Vehicle, step: float
+                   ) -> tuple[FloatArray, tuple[Configuration, ...]] | None:
+    """Samples (at most `step` apart) of the 3D Dubins path through distinct waypoints, and
+    the poses used at them; None where a Dubins path is missing. Shared with the benchmark's
+    baselines, so that every planner is made flyable the same way."""
     poses = _configurations(points, vehicle)
     chunks = []
     for a, b in itertools.pairwise(poses):
@@ -268,7 +270,7 @@ def plan_leg(
         if attempt.end == "helix":
             points.append(g)
         flown = _dedupe(points)
-        smoothed = _smooth(flown, vehicle, params.sample_step_m) if len(flown) > 1 else (
+        smoothed = flyable_samples(flown, vehicle, params.sample_step_m) if len(flown) > 1 else (
             np.asarray([flown[0]]), tuple(_configurations(flown, vehicle)))
         if smoothed is None or _touches(layer, smoothed[0], hard, exempt):
             last = _failure(FailureReason.BLOCKED,

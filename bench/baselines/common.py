@@ -14,14 +14,13 @@ among the buildings, which is not the problem the paper poses.
 
 from __future__ import annotations
 
-import itertools
 import math
 from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from core.dubins import dubins_path_3d
-from core.model import Configuration, FloatArray, PlanningParams, Vehicle
+from core.leg_planner import flyable_samples
+from core.model import FloatArray, PlanningParams, Vehicle
 from core.obstacles import EnvelopeLayer, ObstacleIndex
 from core.verify import verify_path, violations
 
@@ -112,48 +111,17 @@ def shortcut(points: Sequence[Point3], layer: EnvelopeLayer, grow_m: float, top_
     return kept
 
 
-def _poses(points: Sequence[Point3], vehicle: Vehicle) -> list[Configuration]:
-    """Headings and pitches at the waypoints: along the bisector of the incoming and outgoing
-    directions (so a turn rounds the corner rather than cutting into it), level next to a level
-    segment (so a climb rounds off below its level part instead of overshooting it)."""
-    climb, descent = vehicle.max_climb_rad, vehicle.max_descent_rad
-    poses: list[Configuration] = []
-    for i, p in enumerate(points):
-        vectors = []
-        if i > 0:
-            vectors.append(np.subtract(p, points[i - 1]))
-        if i < len(points) - 1:
-            vectors.append(np.subtract(points[i + 1], p))
-        units = [v / np.linalg.norm(v) for v in vectors if np.linalg.norm(v) > 1e-9]
-        direction = np.sum(units, axis=0) if units else np.array([1.0, 0.0, 0.0])
-        if any(abs(v[2]) < 1e-9 * max(1.0, float(np.linalg.norm(v))) for v in vectors):
-            direction[2] = 0.0
-        horizontal = math.hypot(direction[0], direction[1])
-        heading = math.atan2(direction[1], direction[0]) if horizontal > 1e-9 else 0.0
-        pitch = math.atan2(direction[2], horizontal)
-        poses.append(Configuration(p[0], p[1], p[2], heading,
-                                   min(max(pitch, -descent), climb)))
-    return poses
-
-
 def fly_through(points: Sequence[Point3], vehicle: Vehicle, step_m: float) -> FloatArray | None:
-    """Samples of our 3D Dubins paths through the waypoints (None if one is impossible)."""
+    """Samples of our 3D Dubins paths through the waypoints (None if one is impossible): the
+    same smoothing as our planner's, so no baseline is judged on a different one."""
     kept = [points[0]]
     for p in points[1:]:
         if math.dist(p, kept[-1]) > 1e-6:
             kept.append(p)
     if len(kept) < 2:
         return None
-    poses = _poses(kept, vehicle)
-    chunks = []
-    for a, b in itertools.pairwise(poses):
-        path = dubins_path_3d(a, b, vehicle.min_turn_radius_m, vehicle.min_vertical_radius_m,
-                              vehicle.max_climb_rad, vehicle.max_descent_rad)
-        if path is None:
-            return None
-        chunks.append(path.sample(step_m)[:-1])
-    chunks.append(np.asarray([[kept[-1][0], kept[-1][1], kept[-1][2]]]))
-    return np.vstack(chunks)
+    flown = flyable_samples(kept, vehicle, step_m)
+    return None if flown is None else flown[0]
 
 
 def samples_clear(layer: EnvelopeLayer, samples: FloatArray, params: PlanningParams) -> bool:
