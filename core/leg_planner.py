@@ -27,6 +27,7 @@ import numpy as np
 from core.dubins import dubins_path_3d
 from core.energy import energy_rates, path_energy_wh, path_length_m
 from core.leg_search import (
+    SLOPE_USE,
     TANGENT_CLEARANCE_M,
     LegSearch,
     Point3,
@@ -223,9 +224,20 @@ def plan_leg(
     cruise = params.cruise_altitude_m
     last: LegFailure | None = None
     attempts = VERTICAL_ATTEMPTS if vehicle.vertical_takeoff else FIXED_WING_ATTEMPTS
+    slopes = {"climb": True, "glide": True}
+    if not vehicle.vertical_takeoff:
+        # Searching for a climb-out or a glide-in where no straight slope fits in any
+        # direction only wastes the budget: look first.
+        margin = hard + 0.3 * vehicle.min_turn_radius_m
+        slopes["climb"] = _slope_fits(layer, s, cruise, vehicle, margin, hard + 1.0,
+                                      climbing=True)
+        slopes["glide"] = _slope_fits(layer, g, cruise, vehicle, margin, hard + 1.0,
+                                      climbing=False)
     for attempt in attempts:
         if attempt.order == strategy:
             continue  # the same search as an earlier attempt
+        if not slopes.get(attempt.start, True) or not slopes.get(attempt.end, True):
+            continue
         grow = hard + attempt.factor * vehicle.min_turn_radius_m
         node_start: Point3 = ((s[0], s[1], s[2]) if attempt.start == "climb"
                               else (s[0], s[1], max(s[2], cruise)))
@@ -327,6 +339,27 @@ def _level_fallback(layer: EnvelopeLayer, start: Point3, goal: Sequence[float],
     decision = Decision("fly_around", None, f"shortest way round at {altitude:.1f} m on the "
                         "visibility graph of the envelopes (the tangent search was boxed in)")
     return SearchResult(points, (decision,))
+
+
+SLOPE_DIRECTIONS = 16
+
+
+def _slope_fits(layer: EnvelopeLayer, point: Sequence[float], cruise_m: float, vehicle: Vehicle,
+                grow_m: float, top_margin_m: float, *, climbing: bool) -> bool:
+    """Whether a straight climb from `point` to cruise altitude (or a glide down to it) fits
+    in at least one of a few directions without entering a grown envelope."""
+    rise = cruise_m - float(point[2])
+    if rise <= 1e-6:
+        return True
+    limit = vehicle.max_climb_rad if climbing else vehicle.max_descent_rad
+    slope = math.tan(SLOPE_USE * limit)
+    run = rise / slope + 2.0 * vehicle.min_vertical_radius_m * math.tan(0.5 * limit)
+    for k in range(SLOPE_DIRECTIONS):
+        angle = 2.0 * math.pi * k / SLOPE_DIRECTIONS
+        far = (point[0] + run * math.cos(angle), point[1] + run * math.sin(angle), cruise_m)
+        if layer.first_segment_conflict(point, far, grow_m, top_margin_m) is None:
+            return True
+    return False
 
 
 def _touches(layer: EnvelopeLayer, samples: FloatArray, hard: float, exempt: frozenset[int]
