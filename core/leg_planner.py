@@ -54,6 +54,12 @@ from core.visibility import shortest_level_path
 VERIFY_SLACK_M = 0.2
 """Extra distance a start or goal must keep beyond r, so that the verifier's conservative
 bound (it densifies the path and subtracts half its spacing) still passes next to it."""
+PITCH_HEADROOM = 0.98
+VERTICAL_RADIUS_HEADROOM = 1.03
+SAMPLES_PER_RADIUS = 0.25
+"""Flyable paths use 98 % of the pitch limits and 103 % of the vertical radius, sampled at most
+a quarter of the smaller turning radius apart: the polyline's chords then stay within the
+vehicle's limits as the verifier measures them."""
 SEARCH_EXPANSIONS = 1500
 FALLBACK_SHARE = 0.4
 """Share of the remaining budget each altitude of the visibility-graph fallback may use."""
@@ -121,7 +127,8 @@ def _configurations(points: Sequence[Point3], vehicle: Vehicle) -> list[Configur
     """Poses at the waypoints: heading and pitch of the incoming direction at the end, of the
     outgoing one at the start, and of the bisector in between (eqs. 7-9 on unit vectors)."""
     poses = []
-    climb, descent = vehicle.max_climb_rad, vehicle.max_descent_rad
+    climb = PITCH_HEADROOM * vehicle.max_climb_rad
+    descent = PITCH_HEADROOM * vehicle.max_descent_rad
     count = len(points)
     headings = [math.atan2(b[1] - a[1], b[0] - a[0]) for a, b in itertools.pairwise(points)
                 if math.hypot(b[0] - a[0], b[1] - a[1]) > 1e-9]
@@ -155,10 +162,17 @@ def flyable_samples(points: Sequence[Point3], vehicle: Vehicle, step: float
     the poses used at them; None where a Dubins path is missing. Shared with the benchmark's
     baselines, so that every planner is made flyable the same way."""
     poses = _configurations(points, vehicle)
+    # What the client flies is the polyline through the samples, and a chord across a turn
+    # reads steeper and bends harder in pitch than the arc it cuts: sample finely against the
+    # radii and keep a little headroom on the limits, so the polyline itself stays within them.
+    step = min(step, SAMPLES_PER_RADIUS * min(vehicle.min_turn_radius_m,
+                                              vehicle.min_vertical_radius_m))
     chunks = []
     for a, b in itertools.pairwise(poses):
-        path = dubins_path_3d(a, b, vehicle.min_turn_radius_m, vehicle.min_vertical_radius_m,
-                              vehicle.max_climb_rad, vehicle.max_descent_rad)
+        path = dubins_path_3d(a, b, vehicle.min_turn_radius_m,
+                              VERTICAL_RADIUS_HEADROOM * vehicle.min_vertical_radius_m,
+                              PITCH_HEADROOM * vehicle.max_climb_rad,
+                              PITCH_HEADROOM * vehicle.max_descent_rad)
         if path is None:
             return None
         chunks.append(path.sample(step)[:-1])
