@@ -2,8 +2,8 @@
 a 6 x 5 grid of blocks (30 buildings, 10-85 m tall) on 90 m centres with 40-60 m wide streets,
 three charging stations at street crossings, and a default delivery drone.
 
-Seeding is idempotent: the demo city and vehicle have the fixed ids `demo`, and a city that
-already has buildings is left alone.
+Seeding is idempotent: the demo city and vehicle have the fixed ids `demo` and belong to the
+tenant `default`, and a city that already has buildings is left alone.
 """
 
 from __future__ import annotations
@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 from sqlalchemy.orm import Session
 
+from app.auth.models import DEFAULT_TENANT_ID
 from app.charging_stations.service import StationService
 from app.cities.buildings import BuildingService
 from app.cities.geojson_import import HeightRule
@@ -95,12 +96,13 @@ def seed_demo(session: Session, resources: Resources) -> bool:
     """Create the demo city, its buildings and stations, and the demo vehicle unless they
     exist. Returns True when something was created."""
     created = False
-    city = CityRepository(session).get(DEMO_ID)
+    tenant = DEFAULT_TENANT_ID
+    city = CityRepository(session).get(DEMO_ID, tenant)
     if city is None:
-        CityService(session, resources).create(
+        CityService(session, resources, tenant).create(
             CityCreate(name="Demo city", center=list(DEMO_CENTER)), city_id=DEMO_ID
         )
-        city = CityRepository(session).get(DEMO_ID)
+        city = CityRepository(session).get(DEMO_ID, tenant)
         created = True
     assert city is not None
     if city.building_version == 0:
@@ -111,10 +113,14 @@ def seed_demo(session: Session, resources: Resources) -> bool:
             None,
             resources.settings.max_building_height_m,
         )
-        BuildingService(session, resources).upload(DEMO_ID, demo_buildings(), rule, None, False)
-        StationService(session).replace(DEMO_ID, demo_stations())
+        BuildingService(session, resources, tenant).upload(
+            DEMO_ID, demo_buildings(), rule, None, False
+        )
+        StationService(session, tenant, resources.settings.max_stations_per_city).replace(
+            DEMO_ID, demo_stations()
+        )
         created = True
-    if VehicleRepository(session).get(DEMO_ID) is None:
-        VehicleService(session).create(VehicleCreate(name="Demo drone"), vehicle_id=DEMO_ID)
+    if VehicleRepository(session).get(DEMO_ID, tenant) is None:
+        VehicleService(session, tenant).create(VehicleCreate(name="Demo drone"), vehicle_id=DEMO_ID)
         created = True
     return created

@@ -15,6 +15,7 @@ from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 from pydantic import BaseModel, Field
+from sqlalchemy.exc import DBAPIError, InterfaceError, OperationalError
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
 PROBLEM_MEDIA_TYPE = "application/problem+json"
@@ -192,6 +193,116 @@ class NotReady(ProblemError):
     title = "Service not ready"
 
 
+DATABASE_RETRY_AFTER_S = 5
+"""Retry-After (s) when the database cannot be reached: long enough for a failover or restart,
+short enough that a dispatcher's retry loop recovers quickly."""
+
+
+class DatabaseUnavailable(ProblemError):
+    status = 503
+    code = "database_unavailable"
+    title = "The database cannot be reached; retry later"
+
+    def __init__(self, detail: str | None = None) -> None:
+        super().__init__(detail, headers={"Retry-After": str(DATABASE_RETRY_AFTER_S)})
+
+
+class PlannerBusy(ProblemError):
+    status = 503
+    code = "planner_busy"
+    title = "Every planning slot is busy; retry later"
+
+
+class Unauthenticated(ProblemError):
+    """No credentials (RFC 6750 section 3.1: no error code in the challenge)."""
+
+    status = 401
+    code = "unauthenticated"
+    title = "An API key is required: send `Authorization: Bearer <key>`"
+
+    def __init__(self, detail: str | None = None) -> None:
+        super().__init__(detail, headers={"WWW-Authenticate": 'Bearer realm="planner"'})
+
+
+class InvalidToken(ProblemError):
+    """Credentials were sent but are unknown, revoked or malformed."""
+
+    status = 401
+    code = "invalid_token"
+    title = "The API key is not valid"
+
+    def __init__(self, detail: str | None = None) -> None:
+        super().__init__(
+            detail,
+            headers={"WWW-Authenticate": 'Bearer realm="planner", error="invalid_token"'},
+        )
+
+
+class Forbidden(ProblemError):
+    status = 403
+    code = "forbidden"
+    title = "The API key's role may not do this"
+
+    def __init__(self, detail: str | None = None) -> None:
+        super().__init__(
+            detail,
+            headers={"WWW-Authenticate": 'Bearer realm="planner", error="insufficient_scope"'},
+        )
+
+
+class KeyNotFound(NotFoundError):
+    code = "key_not_found"
+    title = "API key not found"
+
+
+class PayloadTooLarge(ProblemError):
+    status = 413
+    code = "payload_too_large"
+    title = "Request body is too large"
+
+
+class InvalidCharacters(UnprocessableError):
+    code = "invalid_characters"
+    title = "The request contains characters the service does not accept"
+
+
+class TooManyBuildings(UnprocessableError):
+    code = "too_many_buildings"
+    title = "Too many buildings in one upload"
+
+
+class TooManyVertices(UnprocessableError):
+    code = "too_many_vertices"
+    title = "A building has too many vertices"
+
+
+class TooManyStations(UnprocessableError):
+    code = "too_many_stations"
+    title = "Too many charging stations in one city"
+
+
+class UnsupportedSafetyDistance(UnprocessableError):
+    code = "unsupported_safety_distance"
+    title = "safety_distance_m must be one of the configured values"
+
+
+class IdempotencyKeyReused(UnprocessableError):
+    code = "idempotency_key_reused"
+    title = "This Idempotency-Key was used with a different request body"
+
+
+class IdempotencyInProgress(ProblemError):
+    status = 409
+    code = "idempotency_request_in_progress"
+    title = "A request with this Idempotency-Key is still being processed"
+
+
+class PreconditionFailed(ProblemError):
+    status = 412
+    code = "precondition_failed"
+    title = "If-Match does not match the current building version"
+
+
 def problem_response(problem: Problem, headers: dict[str, str] | None = None) -> JSONResponse:
     return JSONResponse(
         problem.model_dump(exclude_none=True),
@@ -209,10 +320,15 @@ def problem_responses(*statuses: int) -> dict[int | str, dict[str, Any]]:
     itself is added to the components by `document_problems`)."""
     descriptions = {
         400: "Malformed JSON",
-        404: "Unknown id",
+        401: "Missing (`unauthenticated`) or bad (`invalid_token`) API key; see WWW-Authenticate",
+        403: "The key's role may not do this (`forbidden`)",
+        404: "Unknown id (or another tenant's)",
         409: "Conflict with the resource's state",
+        412: "If-Match does not match the current version (`precondition_failed`)",
+        413: "Body larger than the configured limit (`payload_too_large`)",
         422: "Invalid request (see `code` and `errors`)",
-        503: "Not ready (`not_ready`, or `city_index_building`: retry after Retry-After)",
+        503: "Not ready: `database_unavailable`, `not_ready` or `city_index_building`; retry "
+        "after Retry-After",
     }
     return {
         status: {"description": descriptions.get(status, "Error"), "content": PROBLEM_CONTENT}
@@ -220,18 +336,35 @@ def problem_responses(*statuses: int) -> dict[int | str, dict[str, Any]]:
     }
 
 
+UNGUARDED_PATHS = frozenset({"/healthz"})
+"""Operations that touch nothing (no database, no key), so they cannot answer 503."""
+
+
 def document_problems(openapi: dict[str, Any]) -> dict[str, Any]:
     """Put `Problem` in the components and make every 422 FastAPI generated for request
-    validation a problem+json (what `install_handlers` actually answers)."""
+    validation a problem+json (what `install_handlers` actually answers). Declare the errors
+    every operation can give whatever its router says: 401/403 where a key is required, 413
+    where there is a body, 503 (database unavailable) wherever the database is touched, so
+    the document lists every status a client (or the fuzzer) can actually see."""
     schemas = openapi.setdefault("components", {}).setdefault("schemas", {})
     problem = Problem.model_json_schema(ref_template="#/components/schemas/{model}")
     schemas.update(problem.pop("$defs", {}))
     schemas["Problem"] = problem
-    for operations in openapi.get("paths", {}).values():
+    for path, operations in openapi.get("paths", {}).items():
         for operation in operations.values():
-            invalid = operation.get("responses", {}).get("422")
+            responses = operation.setdefault("responses", {})
+            invalid = responses.get("422")
             if invalid is not None and "HTTPValidationError" in str(invalid):
-                operation["responses"]["422"] = problem_responses(422)[422]
+                responses["422"] = problem_responses(422)[422]
+            extra: list[int] = []
+            if operation.get("security"):
+                extra += [401, 403]
+            if "requestBody" in operation:
+                extra += [413, 422]
+            if path not in UNGUARDED_PATHS:
+                extra.append(503)
+            for status, entry in problem_responses(*extra).items():
+                responses.setdefault(str(status), entry)
     schemas.pop("HTTPValidationError", None)
     schemas.pop("ValidationError", None)
     return openapi
@@ -271,6 +404,28 @@ async def _handle_http(_request: Request, exc: Exception) -> JSONResponse:
     return problem_response(problem, dict(exc.headers) if exc.headers else None)
 
 
+async def _handle_database(_request: Request, exc: Exception) -> JSONResponse:
+    """Connection-level database failures (server down, network cut, SQLite locked past its
+    busy timeout) are the client's cue to retry, not a bug: 503 with Retry-After. The pool
+    pings connections before use, so the first request after recovery succeeds."""
+    logger.warning("database unavailable: %s", type(exc).__name__)
+    error = DatabaseUnavailable("the database did not answer; retry after Retry-After")
+    return problem_response(error.problem(), error.headers)
+
+
+def is_connection_error(exc: BaseException) -> bool:
+    """True for failures of the database connection rather than of a statement."""
+    return isinstance(exc, (OperationalError, InterfaceError)) or (
+        isinstance(exc, DBAPIError) and exc.connection_invalidated
+    )
+
+
+async def _handle_sqlalchemy(request: Request, exc: Exception) -> JSONResponse:
+    if isinstance(exc, DBAPIError) and is_connection_error(exc):
+        return await _handle_database(request, exc)
+    return await _handle_unexpected(request, exc)
+
+
 async def _handle_unexpected(_request: Request, exc: Exception) -> JSONResponse:
     logger.exception("unhandled error", exc_info=exc)
     return problem_response(ProblemError().problem())
@@ -280,4 +435,5 @@ def install_handlers(app: FastAPI) -> None:
     app.add_exception_handler(ProblemError, _handle_problem)
     app.add_exception_handler(RequestValidationError, _handle_validation)
     app.add_exception_handler(StarletteHTTPException, _handle_http)
+    app.add_exception_handler(DBAPIError, _handle_sqlalchemy)
     app.add_exception_handler(Exception, _handle_unexpected)

@@ -3,22 +3,29 @@ lifespan builds the engine and caches, migrates the database, and disposes them 
 
 from __future__ import annotations
 
+import logging
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 from typing import Any
 
 from fastapi import FastAPI
 from fastapi.concurrency import run_in_threadpool
+from sqlalchemy.exc import SQLAlchemyError
 
+from app.auth.router import router as keys_router
+from app.auth.service import KeyService
 from app.charging_stations.router import router as stations_router
 from app.cities.router import router as cities_router
 from app.db.migrate import upgrade_to_head
 from app.errors import document_problems, install_handlers
+from app.idempotency.service import purge_expired
+from app.ops.access_log import AccessLog, configure_logging
+from app.ops.body_limit import BodyLimit
 from app.ops.metrics import Metrics, RequestTimer
 from app.ops.router import router as ops_router
 from app.paths.router import router as paths_router
 from app.plans.router import router as plans_router
-from app.resources import build_resources
+from app.resources import Resources, build_resources
 from app.settings import Settings
 from app.vehicles.router import router as vehicles_router
 
@@ -29,7 +36,20 @@ are metres above the ground (AGL)**; a position without a height is on the groun
 and landing are part of each leg. Every FeatureCollection returned carries
 `"altitude_reference": "AGL"`. Field names carry their units. Errors are RFC 9457
 `application/problem+json` with a stable `code`.
+
+**Authentication**: every endpoint but `/healthz`, `/readyz` (and `/metrics` unless
+PLANNER_METRICS_REQUIRE_KEY) needs `Authorization: Bearer <key>`; 401 with `WWW-Authenticate`
+when the key is missing (`unauthenticated`) or bad (`invalid_token`), 403 `forbidden` when its
+role may not call the endpoint. Roles: `admin` (keys of every tenant, plus operator and
+dispatcher rights in its tenant), `operator` (cities, buildings, stations, vehicles),
+`dispatcher` (paths and plans; reads cities and vehicles). Every resource belongs to the tenant
+of the key that created it; another tenant's resource answers 404 like a missing one.
+
+**Faults**: 503 `database_unavailable` with `Retry-After` when the database cannot be reached.
+Every answer carries `X-Request-ID` (the client's, when sane, or a new one).
 """
+
+logger = logging.getLogger(__name__)
 
 
 def create_app(settings: Settings | None = None) -> FastAPI:
@@ -42,6 +62,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         resources = build_resources(settings, metrics)
         if settings.migrate_on_startup:
             await run_in_threadpool(upgrade_to_head, resources.engine)
+        await run_in_threadpool(_startup_housekeeping, resources)
         app.state.resources = resources
         try:
             yield
@@ -55,9 +76,13 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         lifespan=lifespan,
     )
     install_handlers(app)
+    configure_logging()
     app.add_middleware(RequestTimer, metrics=metrics)
+    app.add_middleware(BodyLimit, settings=settings)
+    app.add_middleware(AccessLog, enabled=settings.log_requests)
     for router in (
         ops_router,
+        keys_router,
         cities_router,
         stations_router,
         vehicles_router,
@@ -66,6 +91,28 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     ):
         app.include_router(router)
     return app
+
+
+def _startup_housekeeping(resources: Resources) -> None:
+    """Store the bootstrap admin key (hashed) and purge expired idempotency keys. A database
+    that is down at startup is not fatal: /readyz says 503 until it is back."""
+    settings = resources.settings
+    try:
+        with resources.sessionmaker() as session:
+            if settings.admin_api_key is not None:
+                added = KeyService(session).ensure(
+                    settings.admin_api_key.get_secret_value(),
+                    "admin",
+                    settings.admin_tenant,
+                    "PLANNER_ADMIN_API_KEY",
+                )
+                if added:
+                    logger.info("stored the admin key from PLANNER_ADMIN_API_KEY (hashed)")
+            purge_expired(session)
+    except SQLAlchemyError as exc:
+        logger.warning(
+            "startup housekeeping skipped: database unavailable (%s)", type(exc).__name__
+        )
 
 
 class PlannerAPI(FastAPI):

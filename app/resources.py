@@ -3,7 +3,8 @@ cache and the metrics. Built by the lifespan (or a command) and disposed with th
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import threading
+from dataclasses import dataclass, field
 
 from sqlalchemy import Engine
 from sqlalchemy.orm import Session, sessionmaker
@@ -11,6 +12,7 @@ from sqlalchemy.orm import Session, sessionmaker
 from app.cities.cache import CityModelCache
 from app.db.engine import build_engine, build_sessionmaker
 from app.db.migrate import head_revision
+from app.idempotency.service import PurgeClock
 from app.ops.metrics import Metrics
 from app.settings import Settings
 
@@ -23,6 +25,10 @@ class Resources:
     city_models: CityModelCache
     metrics: Metrics
     head_revision: str | None
+    planning_slots: threading.BoundedSemaphore = field(
+        default_factory=lambda: threading.BoundedSemaphore(1)
+    )
+    idempotency_purge: PurgeClock = field(default_factory=PurgeClock)
 
 
 def build_resources(settings: Settings, metrics: Metrics) -> Resources:
@@ -34,4 +40,5 @@ def build_resources(settings: Settings, metrics: Metrics) -> Resources:
         city_models=CityModelCache(settings.obstacle_cache_size, metrics.buildings_loaded.set),
         metrics=metrics,
         head_revision=head_revision(),
+        planning_slots=threading.BoundedSemaphore(settings.planning_concurrency),
     )

@@ -6,9 +6,10 @@ one place and the OpenAPI descriptions can quote them.
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
-from pydantic import Field
+from pydantic import Field, SecretStr, field_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
 DEFAULT_DATABASE_URL = "sqlite:///./var/planner.db"
@@ -64,12 +65,91 @@ class Settings(BaseSettings):
         description="How long a request waits for a city version's obstacle index being built "
         "before answering 503 city_index_building with Retry-After.",
     )
-    max_deliveries_per_plan: int = Field(default=200, gt=0)
+    planning_concurrency: int = Field(
+        default_factory=lambda: max(1, os.cpu_count() or 1),
+        gt=0,
+        le=256,
+        description="Paths and plans planned at once (default: the CPU count). Planning is "
+        "CPU-bound, so more at once only makes each slower and lets wall-clock budgets run out; "
+        "the others queue, and their budget starts when they get a slot.",
+    )
+    planning_queue_wait_s: float = Field(
+        default=30.0,
+        ge=0,
+        le=600,
+        description="How long a request waits for a planning slot before 503 planner_busy.",
+    )
+    max_deliveries_per_plan: int = Field(
+        default=200, gt=0, description="Deliveries in one plan (422 too_many_deliveries)."
+    )
+    max_buildings_per_city: int = Field(
+        default=50_000,
+        gt=0,
+        description="Features in one building upload (422 too_many_buildings).",
+    )
+    max_vertices_per_building: int = Field(
+        default=5_000,
+        gt=3,
+        description="Coordinates of one building feature, all rings (422 too_many_vertices).",
+    )
+    max_stations_per_city: int = Field(
+        default=1_000, gt=0, description="Charging stations of one city (422 too_many_stations)."
+    )
+    max_upload_bytes: int = Field(
+        default=64 * 1024 * 1024,
+        gt=0,
+        description="Body of a building or station upload (413 payload_too_large).",
+    )
+    max_request_bytes: int = Field(
+        default=1024 * 1024,
+        gt=0,
+        description="Body of any other request (413 payload_too_large).",
+    )
+    safety_distances_m: list[float] = Field(
+        default=[2.0, 5.0, 10.0, 20.0],
+        min_length=1,
+        description="The safety distances a path or plan may ask for (422 "
+        "unsupported_safety_distance otherwise). Each city version keeps one envelope layer per "
+        "value used, so the set bounds memory; a layer not yet built is built inside the "
+        "request's time budget.",
+    )
+    admin_api_key: SecretStr | None = Field(
+        default=None,
+        description="A first admin key (at least 24 characters), stored hashed at startup.",
+    )
+    admin_tenant: str = Field(
+        default="default", description="Tenant of the key from PLANNER_ADMIN_API_KEY."
+    )
+    metrics_require_key: bool = Field(
+        default=False, description="Require an API key (any role) on GET /metrics."
+    )
+    idempotency_ttl_s: int = Field(
+        default=86_400,
+        ge=86_400,
+        description="How long an Idempotency-Key and its answer are kept (at least 24 h).",
+    )
+    log_requests: bool = Field(
+        default=True, description="One JSON line per request on the `planner.access` logger."
+    )
     obstacle_cache_size: int = Field(
         default=8, gt=0, description="City versions whose obstacle index is kept in memory."
     )
     default_page_size: int = Field(default=100, gt=0)
     max_page_size: int = Field(default=1000, gt=0)
+
+    @field_validator("admin_api_key")
+    @classmethod
+    def _long_enough(cls, key: SecretStr | None) -> SecretStr | None:
+        if key is not None and len(key.get_secret_value()) < 24:
+            raise ValueError("PLANNER_ADMIN_API_KEY must be at least 24 characters")
+        return key
+
+    @field_validator("safety_distances_m")
+    @classmethod
+    def _positive(cls, values: list[float]) -> list[float]:
+        if any(not 0 < value <= 100 for value in values):
+            raise ValueError("safety distances must be in (0, 100] m")
+        return sorted(set(values))
 
     def sqlite_path(self) -> Path | None:
         """The file behind a SQLite URL (None for memory or other databases)."""

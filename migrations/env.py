@@ -15,13 +15,26 @@ target_metadata = Base.metadata
 
 
 def _run(connection: Connection) -> None:
+    """On SQLite, foreign keys are off while migrating: batch mode rebuilds a table by copying
+    it and dropping the original, and with foreign keys on, dropping `cities` would cascade and
+    delete every plan, building and station that refers to it. The pragma only takes effect
+    outside a transaction, so it is the first statement on the connection; the references are
+    checked once the migrations are done, and the caller discards the connection afterwards
+    (`app.db.migrate.upgrade_to_head`) so no request ever runs with foreign keys off."""
+    sqlite = connection.dialect.name == "sqlite"
+    if sqlite:
+        connection.exec_driver_sql("PRAGMA foreign_keys=OFF")
     context.configure(
         connection=connection,
         target_metadata=target_metadata,
-        render_as_batch=connection.dialect.name == "sqlite",
+        render_as_batch=sqlite,
     )
     with context.begin_transaction():
         context.run_migrations()
+    if sqlite:
+        broken = connection.exec_driver_sql("PRAGMA foreign_key_check").fetchall()
+        if broken:
+            raise RuntimeError(f"migration left dangling references: {broken[:5]}")
 
 
 def run_online() -> None:

@@ -7,6 +7,7 @@ from typing import Annotated
 from fastapi import APIRouter, Depends, Path, Request
 from fastapi.concurrency import run_in_threadpool
 
+from app.auth.deps import OperatorPrincipal, ReaderPrincipal
 from app.charging_stations.schemas import (
     STATIONS_BODY_SCHEMA,
     StationCollection,
@@ -16,7 +17,7 @@ from app.charging_stations.service import StationService
 from app.common.json_body import decode_json
 from app.common.pagination import Paging
 from app.common.responses import GeoJSONResponse
-from app.deps import SessionDep
+from app.deps import ResourcesDep, SessionDep
 from app.errors import problem_responses
 
 router = APIRouter(prefix="/v1/cities/{city_id}/charging-stations", tags=["charging stations"])
@@ -24,11 +25,20 @@ router = APIRouter(prefix="/v1/cities/{city_id}/charging-stations", tags=["charg
 CityId = Annotated[str, Path(max_length=64)]
 
 
-def station_service(session: SessionDep) -> StationService:
-    return StationService(session)
+def station_reader(
+    session: SessionDep, resources: ResourcesDep, principal: ReaderPrincipal
+) -> StationService:
+    return StationService(session, principal.tenant_id, resources.settings.max_stations_per_city)
 
 
-Stations = Annotated[StationService, Depends(station_service)]
+def station_writer(
+    session: SessionDep, resources: ResourcesDep, principal: OperatorPrincipal
+) -> StationService:
+    return StationService(session, principal.tenant_id, resources.settings.max_stations_per_city)
+
+
+Stations = Annotated[StationService, Depends(station_reader)]
+StationUploads = Annotated[StationService, Depends(station_writer)]
 
 
 @router.put(
@@ -45,10 +55,11 @@ Stations = Annotated[StationService, Depends(station_service)]
     },
 )
 async def replace_stations(
-    city_id: CityId, request: Request, stations: Stations
+    city_id: CityId, request: Request, stations: StationUploads
 ) -> StationUploadResult:
     """Replace the city's charging stations. Any invalid feature gives 422 listing every one,
-    and nothing is stored."""
+    and nothing is stored. Limits: PLANNER_MAX_UPLOAD_BYTES (413 `payload_too_large`),
+    PLANNER_MAX_STATIONS_PER_CITY stations (1,000; 422 `too_many_stations`)."""
     body = await request.body()
     return await run_in_threadpool(lambda: stations.replace(city_id, decode_json(body)))
 

@@ -13,7 +13,7 @@ from app.cities.geojson_import import MAX_ID_LENGTH, feature_list
 from app.cities.repository import CityRepository
 from app.common.geojson import Feature, Geometry
 from app.common.pagination import PageParams
-from app.errors import CityNotFound, ErrorItem, InvalidCursor, InvalidFeatures
+from app.errors import CityNotFound, ErrorItem, InvalidCursor, InvalidFeatures, TooManyStations
 
 
 class _Bad(Exception):
@@ -62,19 +62,27 @@ def _station(feature: Any, index: int) -> tuple[str, str | None, float, float]:
 
 
 class StationService:
-    def __init__(self, session: Session) -> None:
+    def __init__(self, session: Session, tenant_id: str, max_stations: int) -> None:
         self.session = session
+        self.tenant_id = tenant_id
+        self.max_stations = max_stations
         self.stations = StationRepository(session)
         self.cities = CityRepository(session)
 
     def _require_city(self, city_id: str) -> None:
-        if self.cities.get(city_id) is None:
+        if self.cities.get(city_id, self.tenant_id) is None:
             raise CityNotFound(f"no city with id {city_id!r}")
 
     def replace(self, city_id: str, document: Any) -> StationUploadResult:
         self._require_city(city_id)
+        features = feature_list(document)
+        if len(features) > self.max_stations:
+            raise TooManyStations(
+                f"{len(features)} stations; at most {self.max_stations} per city "
+                "(PLANNER_MAX_STATIONS_PER_CITY)"
+            )
         rows, errors, seen = [], [], set()
-        for index, feature in enumerate(feature_list(document)):
+        for index, feature in enumerate(features):
             try:
                 station_id, name, lon, lat = _station(feature, index)
                 if station_id in seen:
@@ -94,7 +102,7 @@ class StationService:
 
     def page(self, city_id: str, page: PageParams) -> StationCollection:
         self._require_city(city_id)
-        if page.cursor is not None and not page.cursor.isdigit():
+        if page.cursor is not None and not (page.cursor.isascii() and page.cursor.isdigit()):
             raise InvalidCursor()
         after = int(page.cursor) if page.cursor is not None else 0
         records = self.stations.page(city_id, after, page.limit + 1)

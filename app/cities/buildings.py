@@ -28,15 +28,20 @@ from app.cities.projection import LocalProjection
 from app.cities.repository import CityRepository
 from app.cities.schemas import BuildingCollection, BuildingUploadResult
 from app.cities.service import CityService, city_out
+from app.common.etag import if_match_passes, version_etag
 from app.common.geojson import Feature, Geometry
 from app.common.pagination import PageParams
 from app.errors import (
     CityIndexBuilding,
     CityNotFound,
     CityNotReady,
+    ErrorItem,
     InvalidCursor,
     InvalidFeatures,
     NoValidFeatures,
+    PreconditionFailed,
+    TooManyBuildings,
+    TooManyVertices,
 )
 from app.resources import Resources
 from core.envelope import fit_envelope
@@ -56,10 +61,59 @@ def projection_of(city: City) -> LocalProjection:
     return LocalProjection(city.center_lon, city.center_lat)
 
 
+def _vertex_count(geometry: Any) -> int:
+    """Positions in a Polygon's or MultiPolygon's rings, counted without trusting the shape
+    (anything malformed counts 0 here and is reported by the parser)."""
+    if not isinstance(geometry, dict):
+        return 0
+    coordinates = geometry.get("coordinates")
+    if not isinstance(coordinates, list):
+        return 0
+    polygons = coordinates if geometry.get("type") == "MultiPolygon" else [coordinates]
+    return sum(
+        len(ring)
+        for polygon in polygons
+        if isinstance(polygon, list)
+        for ring in polygon
+        if isinstance(ring, list)
+    )
+
+
+def check_upload_limits(features: list[Any], max_buildings: int, max_vertices: int) -> None:
+    """Refuse an upload over the count limits before any geometry is built, so an oversized
+    document costs one cheap pass, not the full validation."""
+    if len(features) > max_buildings:
+        raise TooManyBuildings(
+            f"{len(features)} features; at most {max_buildings} per city "
+            "(PLANNER_MAX_BUILDINGS_PER_CITY)"
+        )
+    offenders = [
+        ErrorItem(
+            index=index,
+            id=str(feature.get("id")) if feature.get("id") is not None else None,
+            reason="too_many_vertices",
+            message=f"more than {max_vertices} positions",
+        )
+        for index, feature in enumerate(features)
+        if isinstance(feature, dict) and _vertex_count(feature.get("geometry")) > max_vertices
+    ]
+    if offenders:
+        raise TooManyVertices(
+            f"{len(offenders)} feature(s) with more than {max_vertices} positions "
+            "(PLANNER_MAX_VERTICES_PER_BUILDING)",
+            offenders[:100],
+        )
+
+
+class VersionPruned(Exception):
+    """The version read from the city row lost its buildings to a newer upload meanwhile."""
+
+
 class BuildingService:
-    def __init__(self, session: Session, resources: Resources) -> None:
+    def __init__(self, session: Session, resources: Resources, tenant_id: str) -> None:
         self.session = session
         self.resources = resources
+        self.tenant_id = tenant_id
         self.cities = CityRepository(session)
 
     # -- upload ------------------------------------------------------------------------------
@@ -70,11 +124,25 @@ class BuildingService:
         rule: HeightRule,
         id_property: str | None,
         skip_invalid: bool,
+        if_match: frozenset[str] | None = None,
     ) -> BuildingUploadResult:
-        parsed = parse_buildings(feature_list(document), rule, id_property)
-        city = self.cities.lock(city_id)
+        """Validate, then write the new version with the city row locked. `if_match` is
+        checked under that lock, so two operators uploading from the same version cannot both
+        win: the second gets 412."""
+        settings = self.resources.settings
+        features = feature_list(document)
+        check_upload_limits(
+            features, settings.max_buildings_per_city, settings.max_vertices_per_building
+        )
+        parsed = parse_buildings(features, rule, id_property)
+        city = self.cities.lock(city_id, self.tenant_id)
         if city is None:
             raise CityNotFound(f"no city with id {city_id!r}")
+        if not if_match_passes(if_match, city.building_version):
+            raise PreconditionFailed(
+                f"the current building version is {city.building_version}",
+                headers={"ETag": version_etag(city.building_version)},
+            )
         if city.center_lon is None and len(parsed.geometries):
             min_lon, min_lat, max_lon, max_lat = shapely.total_bounds(parsed.geometries)
             city.center_lon = float(min_lon + max_lon) / 2
@@ -150,7 +218,7 @@ class BuildingService:
 
     # -- read --------------------------------------------------------------------------------
     def page(self, city_id: str, page: PageParams, safety_distance_m: float) -> BuildingCollection:
-        city = CityService(self.session, self.resources).require(city_id)
+        city = CityService(self.session, self.resources, self.tenant_id).require(city_id)
         version, after = city.building_version, -1
         if page.cursor is not None:
             version, after = _parse_cursor(page.cursor)
@@ -174,7 +242,24 @@ class BuildingService:
     # -- planning model ----------------------------------------------------------------------
     def city_model(self, city: City) -> CityModel:
         """The city's current version, ready for planning: from the cache, or loaded now and
-        built in the background, waiting up to PLANNER_INDEX_WAIT_S for the build."""
+        built in the background, waiting up to PLANNER_INDEX_WAIT_S for the build.
+
+        The model is always exactly the version it is keyed by. On PostgreSQL (read committed)
+        two uploads can land between reading the city row and loading its buildings and prune
+        them; the load notices (fewer rows than the version was written with) and starts over
+        from the city's new version instead of planning in an emptied city."""
+        for _attempt in range(3):
+            try:
+                return self._city_model(city)
+            except VersionPruned:
+                self.session.rollback()
+                city = CityService(self.session, self.resources, self.tenant_id).require(city.id)
+        raise CityIndexBuilding(
+            "the city's buildings changed three times while loading; retry shortly",
+            headers={"Retry-After": str(INDEX_RETRY_AFTER_S)},
+        )
+
+    def _city_model(self, city: City) -> CityModel:
         projection = projection_of(city)
         key = (city.id, city.building_version)
         cache = self.resources.city_models
@@ -195,6 +280,9 @@ class BuildingService:
     def _load(self, city_id: str, version: int) -> list[Building]:
         version_id = self.cities.version_id(city_id, version)
         rows = self.cities.footprints(version_id) if version_id is not None else []
+        expected = self.cities.version_count(version_id) if version_id is not None else 0
+        if version != 0 and (version_id is None or len(rows) != expected):
+            raise VersionPruned(city_id, version)
         geometries = shapely.from_wkb([row[2] for row in rows])
         return [
             Building(footprint=geometry, height_m=row[1], id=row[0])
@@ -223,7 +311,7 @@ def _rows(version_id: int, parsed: ParsedBuildings, footprints: np.ndarray) -> l
 
 def _parse_cursor(cursor: str) -> tuple[int, int]:
     version, _, index = cursor.partition("i")
-    if not (version.isdigit() and index.isdigit()):
+    if not (cursor.isascii() and version.isdigit() and index.isdigit()):
         raise InvalidCursor()
     return int(version), int(index)
 

@@ -24,6 +24,9 @@ class City(CreatedAtMixin, Base):
     __tablename__ = "cities"
 
     id: Mapped[str] = mapped_column(String(ID_LENGTH), primary_key=True, default=new_id)
+    tenant_id: Mapped[str] = mapped_column(
+        String(ID_LENGTH), ForeignKey("tenants.id", ondelete="CASCADE"), index=True
+    )
     name: Mapped[str] = mapped_column(String(200))
     center_lon: Mapped[float | None] = mapped_column(Float)
     center_lat: Mapped[float | None] = mapped_column(Float)

@@ -22,30 +22,36 @@ class CityRepository:
         self.session.flush()
         return city
 
-    def get(self, city_id: str) -> City | None:
-        return self.session.get(City, city_id)
+    def get(self, city_id: str, tenant_id: str) -> City | None:
+        """The tenant's city; another tenant's is None, exactly like a missing one."""
+        city = self.session.get(City, city_id)
+        return city if city is not None and city.tenant_id == tenant_id else None
 
-    def lock(self, city_id: str) -> City | None:
+    def lock(self, city_id: str, tenant_id: str) -> City | None:
         """The city, locked for writing until the transaction ends, so that two uploads to one
         city get consecutive versions instead of racing. Writing the row first is what locks
         it on both databases: PostgreSQL takes the row lock, and SQLite takes its write lock
         before the transaction reads anything (a read first would fail later with "database
         is locked" instead of waiting)."""
         touched = self.session.execute(
-            update(City).where(City.id == city_id).values(updated_at=utcnow())
+            update(City)
+            .where(City.id == city_id, City.tenant_id == tenant_id)
+            .values(updated_at=utcnow())
         )
         if not getattr(touched, "rowcount", 0):
             return None
         return self.session.get(City, city_id, populate_existing=True)
 
-    def page(self, after_id: str | None, limit: int) -> Sequence[City]:
-        query = select(City).order_by(City.id).limit(limit)
+    def page(self, tenant_id: str, after_id: str | None, limit: int) -> Sequence[City]:
+        query = select(City).where(City.tenant_id == tenant_id).order_by(City.id).limit(limit)
         if after_id is not None:
             query = query.where(City.id > after_id)
         return self.session.scalars(query).all()
 
-    def delete(self, city_id: str) -> bool:
-        result = self.session.execute(delete(City).where(City.id == city_id))
+    def delete(self, city_id: str, tenant_id: str) -> bool:
+        result = self.session.execute(
+            delete(City).where(City.id == city_id, City.tenant_id == tenant_id)
+        )
         return bool(getattr(result, "rowcount", 0))
 
     def add_version(self, city_id: str, version: int, count: int, skipped: int) -> int:
@@ -74,6 +80,12 @@ class CityRepository:
             select(BuildingVersion.id).where(
                 BuildingVersion.city_id == city_id, BuildingVersion.version == version
             )
+        )
+
+    def version_count(self, version_id: int) -> int | None:
+        """How many buildings the version was written with."""
+        return self.session.scalar(
+            select(BuildingVersion.building_count).where(BuildingVersion.id == version_id)
         )
 
     def footprints(self, version_id: int) -> Sequence[Row[str, float, bytes]]:

@@ -4,9 +4,10 @@ from __future__ import annotations
 
 from typing import Annotated, Literal
 
-from fastapi import APIRouter, Depends, Path, Query, Request, status
+from fastapi import APIRouter, Depends, Header, Path, Query, Request, Response, status
 from fastapi.concurrency import run_in_threadpool
 
+from app.auth.deps import OperatorPrincipal, ReaderPrincipal
 from app.cities.buildings import BuildingService
 from app.cities.geojson_import import HeightRule
 from app.cities.schemas import (
@@ -18,6 +19,7 @@ from app.cities.schemas import (
     CityPage,
 )
 from app.cities.service import CityService
+from app.common.etag import parse_if_match, version_etag
 from app.common.json_body import decode_json
 from app.common.pagination import Paging
 from app.common.responses import GeoJSONResponse
@@ -26,23 +28,46 @@ from app.errors import problem_responses
 
 router = APIRouter(prefix="/v1/cities", tags=["cities"])
 
+ETAG_HEADER = {
+    "description": 'The building version, quoted (`"3"`): send it back in If-Match.',
+    "schema": {"type": "string"},
+}
+
 CityId = Annotated[str, Path(max_length=64, description="The city's id.")]
 
 
-def city_service(session: SessionDep, resources: ResourcesDep) -> CityService:
-    return CityService(session, resources)
+def city_reader(
+    session: SessionDep, resources: ResourcesDep, principal: ReaderPrincipal
+) -> CityService:
+    return CityService(session, resources, principal.tenant_id)
 
 
-def building_service(session: SessionDep, resources: ResourcesDep) -> BuildingService:
-    return BuildingService(session, resources)
+def city_writer(
+    session: SessionDep, resources: ResourcesDep, principal: OperatorPrincipal
+) -> CityService:
+    return CityService(session, resources, principal.tenant_id)
 
 
-Cities = Annotated[CityService, Depends(city_service)]
-Buildings = Annotated[BuildingService, Depends(building_service)]
+def building_reader(
+    session: SessionDep, resources: ResourcesDep, principal: ReaderPrincipal
+) -> BuildingService:
+    return BuildingService(session, resources, principal.tenant_id)
+
+
+def building_writer(
+    session: SessionDep, resources: ResourcesDep, principal: OperatorPrincipal
+) -> BuildingService:
+    return BuildingService(session, resources, principal.tenant_id)
+
+
+Cities = Annotated[CityService, Depends(city_reader)]
+CityAdmin = Annotated[CityService, Depends(city_writer)]
+Buildings = Annotated[BuildingService, Depends(building_reader)]
+BuildingUploads = Annotated[BuildingService, Depends(building_writer)]
 
 
 @router.post("", status_code=status.HTTP_201_CREATED, responses=problem_responses(400, 422))
-def create_city(body: CityCreate, cities: Cities) -> CityOut:
+def create_city(body: CityCreate, cities: CityAdmin) -> CityOut:
     """Create a city. Give `center` to fix its local projection now; otherwise the first
     building upload fixes it."""
     return cities.create(body)
@@ -61,14 +86,20 @@ def get_city(city_id: CityId, cities: Cities) -> CityOut:
 @router.delete(
     "/{city_id}", status_code=status.HTTP_204_NO_CONTENT, responses=problem_responses(404)
 )
-def delete_city(city_id: CityId, cities: Cities) -> None:
+def delete_city(city_id: CityId, cities: CityAdmin) -> None:
     """Delete a city with its buildings, stations and plans."""
     cities.delete(city_id)
 
 
 @router.put(
     "/{city_id}/buildings",
-    responses=problem_responses(400, 404, 422),
+    responses={
+        **problem_responses(400, 404, 412, 422),
+        200: {
+            "description": "The new version; its `ETag` header is the version, quoted.",
+            "headers": {"ETag": ETAG_HEADER},
+        },
+    },
     openapi_extra={
         "requestBody": {
             "required": True,
@@ -82,8 +113,18 @@ def delete_city(city_id: CityId, cities: Cities) -> None:
 async def upload_buildings(
     city_id: CityId,
     request: Request,
-    buildings: Buildings,
+    response: Response,
+    buildings: BuildingUploads,
     resources: ResourcesDep,
+    if_match: Annotated[
+        str | None,
+        Header(
+            max_length=1000,
+            description='Upload only if the current version\'s ETag (`"3"`) is listed, or `*`; '
+            "otherwise 412 `precondition_failed` and nothing is stored. Guards against two "
+            "operators overwriting each other.",
+        ),
+    ] = None,
     height_property: Annotated[
         str,
         Query(
@@ -126,7 +167,10 @@ async def upload_buildings(
     ] = "reject",
 ) -> BuildingUploadResult:
     """Replace the city's buildings with a new version, atomically. Overlapping outlines and
-    building parts are accepted as they are."""
+    building parts are accepted as they are. Limits: PLANNER_MAX_UPLOAD_BYTES (64 MiB; 413
+    `payload_too_large`), PLANNER_MAX_BUILDINGS_PER_CITY features (50,000; 422
+    `too_many_buildings`), PLANNER_MAX_VERTICES_PER_BUILDING positions per feature (5,000; 422
+    `too_many_vertices`)."""
     body = await request.body()
     settings = resources.settings
     rule = HeightRule(
@@ -136,21 +180,31 @@ async def upload_buildings(
         default_height_m,
         settings.max_building_height_m,
     )
-    return await run_in_threadpool(
+    tags = parse_if_match(if_match)
+    result = await run_in_threadpool(
         lambda: buildings.upload(
-            city_id, decode_json(body), rule, id_property, on_invalid == "skip"
+            city_id, decode_json(body), rule, id_property, on_invalid == "skip", tags
         )
     )
+    response.headers["ETag"] = version_etag(result.version)
+    return result
 
 
 @router.get(
     "/{city_id}/buildings",
     response_class=GeoJSONResponse,
-    responses=problem_responses(404, 409, 422),
+    responses={
+        **problem_responses(404, 409, 422),
+        200: {
+            "description": "A page of the version; `ETag` is that version, quoted.",
+            "headers": {"ETag": ETAG_HEADER},
+        },
+    },
 )
 def get_buildings(
     city_id: CityId,
     buildings: Buildings,
+    response: Response,
     page: Paging,
     safety_distance_m: Annotated[
         float,
@@ -161,4 +215,6 @@ def get_buildings(
 ) -> BuildingCollection:
     """The current buildings as a FeatureCollection (WGS84; heights in metres above ground),
     each with the envelope the planner fits around it."""
-    return buildings.page(city_id, page, safety_distance_m)
+    collection = buildings.page(city_id, page, safety_distance_m)
+    response.headers["ETag"] = version_etag(collection.version)
+    return collection

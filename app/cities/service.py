@@ -28,13 +28,14 @@ def city_out(city: City) -> CityOut:
 
 
 class CityService:
-    def __init__(self, session: Session, resources: Resources) -> None:
+    def __init__(self, session: Session, resources: Resources, tenant_id: str) -> None:
         self.session = session
         self.resources = resources
+        self.tenant_id = tenant_id
         self.cities = CityRepository(session)
 
     def create(self, body: CityCreate, city_id: str | None = None) -> CityOut:
-        city = City(name=body.name, building_version=0, building_count=0)
+        city = City(name=body.name, building_version=0, building_count=0, tenant_id=self.tenant_id)
         if city_id is not None:
             city.id = city_id
         if body.center is not None:
@@ -45,7 +46,7 @@ class CityService:
         return city_out(city)
 
     def require(self, city_id: str) -> City:
-        city = self.cities.get(city_id)
+        city = self.cities.get(city_id, self.tenant_id)
         if city is None:
             raise CityNotFound(f"no city with id {city_id!r}")
         return city
@@ -54,13 +55,13 @@ class CityService:
         return city_out(self.require(city_id))
 
     def page(self, page: PageParams) -> CityPage:
-        cities = self.cities.page(page.cursor, page.limit + 1)
+        cities = self.cities.page(self.tenant_id, page.cursor, page.limit + 1)
         items = [city_out(city) for city in cities[: page.limit]]
         next_cursor = items[-1].id if len(cities) > page.limit else None
         return CityPage(items=items, next_cursor=next_cursor)
 
     def delete(self, city_id: str) -> None:
-        if not self.cities.delete(city_id):
+        if not self.cities.delete(city_id, self.tenant_id):
             raise CityNotFound(f"no city with id {city_id!r}")
         self.session.commit()
         self.resources.city_models.drop_city(city_id)

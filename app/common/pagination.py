@@ -33,7 +33,7 @@ def page_params(
     settings = request.app.state.resources.settings
     if limit is not None and limit > settings.max_page_size:
         raise UnprocessableError(f"limit must be at most {settings.max_page_size}")
-    if cursor is not None and not cursor.isalnum():
+    if cursor is not None and not (cursor.isascii() and cursor.isalnum()):
         raise InvalidCursor()
     return PageParams(limit=limit or settings.default_page_size, cursor=cursor)
 

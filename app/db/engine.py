@@ -23,7 +23,9 @@ def build_engine(settings: Settings) -> Engine:
         connect_args["timeout"] = 30
     elif settings.database_schema:
         connect_args["options"] = f"-csearch_path={settings.database_schema}"
-    engine = create_engine(url, connect_args=connect_args, pool_pre_ping=True)
+    # hide_parameters: a failed statement's message (logged, never returned) must not carry
+    # values such as key hashes or the stored request bodies.
+    engine = create_engine(url, connect_args=connect_args, pool_pre_ping=True, hide_parameters=True)
     if engine.dialect.name == "sqlite":
         event.listen(engine, "connect", _sqlite_pragmas)
     return engine

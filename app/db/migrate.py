@@ -23,9 +23,13 @@ def alembic_config() -> Config:
 def upgrade_to_head(engine: Engine) -> None:
     """Apply every pending migration on `engine` (in one transaction where the dialect allows)."""
     config = alembic_config()
-    with engine.begin() as connection:
+    with engine.connect() as connection:
         config.attributes["connection"] = connection
         command.upgrade(config, "head")
+        connection.commit()
+        if engine.dialect.name == "sqlite":
+            # migrations/env.py turned foreign keys off on this connection: never pool it
+            connection.invalidate()
 
 
 def head_revision() -> str | None:

@@ -1,17 +1,22 @@
 """Imports every table so that `Base.metadata` is complete (Alembic's autogenerate, tests)."""
 
+from app.auth.models import ApiKey, Tenant
 from app.charging_stations.models import ChargingStationRecord
 from app.cities.models import BuildingRecord, BuildingVersion, City
 from app.db.base import Base
+from app.idempotency.models import IdempotencyRecord
 from app.plans.models import PlanRecord
 from app.vehicles.models import VehicleRecord
 
 __all__ = [
+    "ApiKey",
     "Base",
     "BuildingRecord",
     "BuildingVersion",
     "ChargingStationRecord",
     "City",
+    "IdempotencyRecord",
     "PlanRecord",
+    "Tenant",
     "VehicleRecord",
 ]

@@ -2,14 +2,15 @@
 
 from __future__ import annotations
 
-from fastapi import APIRouter, Response
+from fastapi import APIRouter, Request, Response
 from prometheus_client import CONTENT_TYPE_LATEST, generate_latest
 from pydantic import BaseModel
 from sqlalchemy.exc import SQLAlchemyError
 
+from app.auth.deps import authenticate
 from app.db.migrate import current_revision
-from app.deps import ResourcesDep
-from app.errors import NotReady, problem_responses
+from app.deps import ResourcesDep, SessionDep
+from app.errors import DATABASE_RETRY_AFTER_S, NotReady, problem_responses
 
 router = APIRouter(tags=["ops"])
 
@@ -32,13 +33,15 @@ def healthz() -> Health:
 @router.get("/readyz", responses=problem_responses(503))
 def readyz(resources: ResourcesDep) -> Readiness:
     """Readiness: the database answers and is migrated to this code's head revision."""
+    retry = {"Retry-After": str(DATABASE_RETRY_AFTER_S)}
     try:
         revision = current_revision(resources.engine)
     except SQLAlchemyError as exc:
-        raise NotReady("database unreachable") from exc
+        raise NotReady("database unreachable", headers=retry) from exc
     if revision != resources.head_revision:
         raise NotReady(
-            f"database at revision {revision!r}, code expects {resources.head_revision!r}"
+            f"database at revision {revision!r}, code expects {resources.head_revision!r}",
+            headers=retry,
         )
     return Readiness(status="ready", database_revision=revision or "")
 
@@ -47,8 +50,12 @@ def readyz(resources: ResourcesDep) -> Readiness:
     "/metrics",
     response_class=Response,
     responses={
-        200: {"content": {CONTENT_TYPE_LATEST: {}}, "description": "Prometheus text format."}
+        200: {"content": {CONTENT_TYPE_LATEST: {}}, "description": "Prometheus text format."},
+        **problem_responses(401),
     },
 )
-def metrics(resources: ResourcesDep) -> Response:
+def metrics(request: Request, resources: ResourcesDep, session: SessionDep) -> Response:
+    """Prometheus metrics. Open unless PLANNER_METRICS_REQUIRE_KEY=true, then any key."""
+    if resources.settings.metrics_require_key:
+        authenticate(request, session)
     return Response(generate_latest(resources.metrics.registry), media_type=CONTENT_TYPE_LATEST)

@@ -16,16 +16,25 @@ from app.errors import (
 )
 from app.paths.geometry import line_string
 from app.paths.schemas import PathRequest, leg_params
-from app.planning import FAILURE_CODES, check_payload, load_context, local_point
+from app.planning import (
+    FAILURE_CODES,
+    check_payload,
+    check_safety_distance,
+    load_context,
+    local_point,
+    planning_slot,
+    prepare_layer,
+)
 from app.resources import Resources
 from core.leg_planner import plan_leg
 from core.model import LegFailure, PlanningParams, PlanningTimeoutError
 
 
 class PathService:
-    def __init__(self, session: Session, resources: Resources) -> None:
+    def __init__(self, session: Session, resources: Resources, tenant_id: str) -> None:
         self.session = session
         self.resources = resources
+        self.tenant_id = tenant_id
 
     def plan(self, request: PathRequest) -> dict[str, Any]:
         """The path as a GeoJSON Feature (a dict, rendered without re-validation: thousands
@@ -41,24 +50,32 @@ class PathService:
 
     def _plan(self, request: PathRequest) -> dict[str, Any]:
         settings = self.resources.settings
-        context = load_context(self.session, self.resources, request)
+        check_safety_distance(request.options.safety_distance_m, settings)
+        context = load_context(self.session, self.resources, request, self.tenant_id)
         check_payload(request.payload_kg, context.vehicle)
         model = context.model
         start = local_point(model, request.start, settings.max_city_radius_m, "start")
         goal = local_point(model, request.goal, settings.max_city_radius_m, "goal")
-        try:
-            params = PlanningParams(**leg_params(request.options, settings.planning_time_budget_s))
-        except ValueError as exc:
-            raise UnprocessableError(str(exc)) from exc
-        began = time.perf_counter()
-        try:
-            result = plan_leg(start, goal, model.index, context.vehicle, params, request.payload_kg)
-        except PlanningTimeoutError as exc:
-            raise PlanningTimeout(str(exc)) from exc
-        finally:
-            self.resources.metrics.planning_duration.labels("path").observe(
-                time.perf_counter() - began
-            )
+        with planning_slot(self.resources):
+            # The budget starts with the slot, once the version's index is ready: waiting for
+            # either has its own bound (503 planner_busy / city_index_building).
+            deadline = time.monotonic() + settings.planning_time_budget_s
+            budget_s = prepare_layer(model, request.options.safety_distance_m, deadline)
+            try:
+                params = PlanningParams(**leg_params(request.options, budget_s))
+            except ValueError as exc:
+                raise UnprocessableError(str(exc)) from exc
+            began = time.perf_counter()
+            try:
+                result = plan_leg(
+                    start, goal, model.index, context.vehicle, params, request.payload_kg
+                )
+            except PlanningTimeoutError as exc:
+                raise PlanningTimeout(str(exc)) from exc
+            finally:
+                self.resources.metrics.planning_duration.labels("path").observe(
+                    time.perf_counter() - began
+                )
         if isinstance(result, LegFailure):
             code = FAILURE_CODES[result.reason]
             raise PlanningFailed(

@@ -13,6 +13,9 @@ class PlanRecord(CreatedAtMixin, Base):
     __tablename__ = "plans"
 
     id: Mapped[str] = mapped_column(String(ID_LENGTH), primary_key=True, default=new_id)
+    tenant_id: Mapped[str] = mapped_column(
+        String(ID_LENGTH), ForeignKey("tenants.id", ondelete="CASCADE"), index=True
+    )
     city_id: Mapped[str] = mapped_column(
         String(ID_LENGTH), ForeignKey("cities.id", ondelete="CASCADE"), index=True
     )

@@ -16,5 +16,7 @@ class PlanRepository:
         self.session.flush()
         return plan
 
-    def get(self, plan_id: str) -> PlanRecord | None:
-        return self.session.get(PlanRecord, plan_id)
+    def get(self, plan_id: str, tenant_id: str) -> PlanRecord | None:
+        """The tenant's plan; another tenant's is None, exactly like a missing one."""
+        record = self.session.get(PlanRecord, plan_id)
+        return record if record is not None and record.tenant_id == tenant_id else None

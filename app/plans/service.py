@@ -5,11 +5,13 @@ from __future__ import annotations
 
 import json
 import time
+from dataclasses import dataclass
 from typing import Any
 
 from sqlalchemy.orm import Session
 
 from app.charging_stations.repository import StationRepository
+from app.cities.service import CityService
 from app.errors import (
     DepotInSafetyZone,
     DuplicateDeliveryId,
@@ -20,8 +22,16 @@ from app.errors import (
     TooManyDeliveries,
     UnprocessableError,
 )
+from app.idempotency.service import IdempotencyStore, Stored, fingerprint, purge_expired
 from app.paths.schemas import leg_params
-from app.planning import PlanningContext, load_context, local_point
+from app.planning import (
+    PlanningContext,
+    check_safety_distance,
+    load_context,
+    local_point,
+    planning_slot,
+    prepare_layer,
+)
 from app.plans import render
 from app.plans.models import PlanRecord
 from app.plans.repository import PlanRepository
@@ -33,61 +43,110 @@ from core.routing import plan_deliveries
 from core.routing.types import ChargingStation, Customer, DeliveryJob, RoutingOptions
 
 
+@dataclass(frozen=True)
+class PlanAnswer:
+    """What POST /v1/plans answers: a plan (201) or, replayed for an Idempotency-Key, the
+    problem the first request got."""
+
+    status: int
+    document: dict[str, Any]
+    is_problem: bool = False
+    replayed: bool = False
+
+
 class PlanService:
-    def __init__(self, session: Session, resources: Resources) -> None:
+    def __init__(self, session: Session, resources: Resources, tenant_id: str) -> None:
         self.session = session
         self.resources = resources
+        self.tenant_id = tenant_id
         self.plans = PlanRepository(session)
 
-    def create(self, request: PlanRequest) -> dict[str, Any]:
+    def create(self, request: PlanRequest, idempotency_key: str | None = None) -> PlanAnswer:
+        if idempotency_key is None:
+            return PlanAnswer(201, self._counted(request, None))
+        settings = self.resources.settings
+        if self.resources.idempotency_purge.due():
+            purge_expired(self.session)
+        store = IdempotencyStore(
+            self.session,
+            self.tenant_id,
+            settings.idempotency_ttl_s,
+            stale_after_s=2 * settings.planning_time_budget_s + settings.index_wait_s + 60,
+        )
+        claim = store.claim(idempotency_key, fingerprint(request))
+        if isinstance(claim, Stored):
+            if claim.problem is not None:
+                return PlanAnswer(claim.status, claim.problem, is_problem=True, replayed=True)
+            assert claim.plan_id is not None
+            return PlanAnswer(claim.status, self.get(claim.plan_id), replayed=True)
+        try:
+            return PlanAnswer(201, self._counted(request, (store, claim)))
+        except ProblemError as error:
+            store.fail(claim, error)
+            raise
+        except BaseException:
+            store.release(claim)
+            raise
+
+    def _counted(self, request: PlanRequest, claim: tuple[IdempotencyStore, int] | None) -> Any:
         metrics = self.resources.metrics
         try:
-            document = self._create(request)
+            document = self._create(request, claim)
         except ProblemError as error:
             metrics.plans.labels(error.code).inc()
             raise
         metrics.plans.labels(document["status"]).inc()
         return document
 
-    def _create(self, request: PlanRequest) -> dict[str, Any]:
+    def _create(
+        self, request: PlanRequest, claim: tuple[IdempotencyStore, int] | None
+    ) -> dict[str, Any]:
         settings = self.resources.settings
+        check_safety_distance(request.options.safety_distance_m, settings)
         if len(request.deliveries) > settings.max_deliveries_per_plan:
             raise TooManyDeliveries(
                 f"{len(request.deliveries)} deliveries; at most "
                 f"{settings.max_deliveries_per_plan} per plan"
             )
         _check_unique_ids(request)
+        CityService(self.session, self.resources, self.tenant_id).require(request.city_id)
         stations = (
             StationRepository(self.session).all(request.city_id)
             if request.options.use_charging_stations
             else []
         )
         station_positions = [(s.station_id, [s.lon, s.lat]) for s in stations]
-        context = load_context(self.session, self.resources, request)
+        context = load_context(self.session, self.resources, request, self.tenant_id)
         job = self._job(request, context, station_positions)
-        try:
-            params = PlanningParams(**leg_params(request.options, settings.planning_time_budget_s))
-            options = RoutingOptions(
-                method=request.options.method,
-                reserve_wh=request.options.reserve_wh,
-                time_budget_s=settings.planning_time_budget_s,
-                seed=request.options.seed,
-            )
-        except ValueError as exc:
-            raise UnprocessableError(str(exc)) from exc
-        began = time.perf_counter()
-        try:
-            plan = plan_deliveries(job, context.model.index, context.vehicle, params, options)
-        except PlanningTimeoutError as exc:
-            raise PlanningTimeout(str(exc)) from exc
-        except ValueError as exc:
-            raise UnprocessableError(str(exc)) from exc
-        finally:
-            self.resources.metrics.planning_duration.labels("plan").observe(
-                time.perf_counter() - began
-            )
+        with planning_slot(self.resources):
+            # The budget starts with the slot, once the version's index is ready: waiting for
+            # either has its own bound (503 planner_busy / city_index_building).
+            deadline = time.monotonic() + settings.planning_time_budget_s
+            budget_s = prepare_layer(context.model, request.options.safety_distance_m, deadline)
+            try:
+                params = PlanningParams(**leg_params(request.options, budget_s))
+                options = RoutingOptions(
+                    method=request.options.method,
+                    reserve_wh=request.options.reserve_wh,
+                    time_budget_s=budget_s,
+                    seed=request.options.seed,
+                )
+            except ValueError as exc:
+                raise UnprocessableError(str(exc)) from exc
+            began = time.perf_counter()
+            try:
+                plan = plan_deliveries(job, context.model.index, context.vehicle, params, options)
+            except PlanningTimeoutError as exc:
+                raise PlanningTimeout(str(exc)) from exc
+            except ValueError as exc:
+                raise UnprocessableError(str(exc)) from exc
+            finally:
+                self.resources.metrics.planning_duration.labels("plan").observe(
+                    time.perf_counter() - began
+                )
         count = len(request.deliveries)
         record = PlanRecord(
+            tenant_id=self.tenant_id,
             city_id=context.model.city_id,
             city_version=context.model.version,
             vehicle_id=context.vehicle_id,
@@ -98,6 +157,9 @@ class PlanService:
             route_json=json.dumps(render.route(plan, context.model.projection)),
         )
         self.plans.add(record)
+        if claim is not None:
+            store, claim_id = claim
+            store.complete(claim_id, record.id)
         self.session.commit()
         return _document(record)
 
@@ -135,7 +197,7 @@ class PlanService:
         return DeliveryJob(depot_x, depot_y, tuple(customers), tuple(charging))
 
     def _record(self, plan_id: str) -> PlanRecord:
-        record = self.plans.get(plan_id)
+        record = self.plans.get(plan_id, self.tenant_id)
         if record is None:
             raise PlanNotFound(f"no plan with id {plan_id!r}")
         return record

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from sqlalchemy import Boolean, Float, String
+from sqlalchemy import Boolean, Float, ForeignKey, String
 from sqlalchemy.orm import Mapped, mapped_column
 
 from app.db.base import ID_LENGTH, Base, CreatedAtMixin, new_id
@@ -12,6 +12,9 @@ class VehicleRecord(CreatedAtMixin, Base):
     __tablename__ = "vehicles"
 
     id: Mapped[str] = mapped_column(String(ID_LENGTH), primary_key=True, default=new_id)
+    tenant_id: Mapped[str] = mapped_column(
+        String(ID_LENGTH), ForeignKey("tenants.id", ondelete="CASCADE"), index=True
+    )
     name: Mapped[str | None] = mapped_column(String(200))
     empty_mass_kg: Mapped[float] = mapped_column(Float)
     battery_mass_kg: Mapped[float] = mapped_column(Float)

@@ -6,6 +6,7 @@ from typing import Annotated
 
 from fastapi import APIRouter, Depends, Path, status
 
+from app.auth.deps import OperatorPrincipal, ReaderPrincipal
 from app.common.pagination import Paging
 from app.deps import SessionDep
 from app.errors import problem_responses
@@ -15,16 +16,21 @@ from app.vehicles.service import VehicleService
 router = APIRouter(prefix="/v1/vehicles", tags=["vehicles"])
 
 
-def vehicle_service(session: SessionDep) -> VehicleService:
-    return VehicleService(session)
+def vehicle_reader(session: SessionDep, principal: ReaderPrincipal) -> VehicleService:
+    return VehicleService(session, principal.tenant_id)
 
 
-Vehicles = Annotated[VehicleService, Depends(vehicle_service)]
+def vehicle_writer(session: SessionDep, principal: OperatorPrincipal) -> VehicleService:
+    return VehicleService(session, principal.tenant_id)
+
+
+Vehicles = Annotated[VehicleService, Depends(vehicle_reader)]
+VehicleAdmin = Annotated[VehicleService, Depends(vehicle_writer)]
 VehicleId = Annotated[str, Path(max_length=64)]
 
 
 @router.post("", status_code=status.HTTP_201_CREATED, responses=problem_responses(400, 422))
-def create_vehicle(body: VehicleCreate, vehicles: Vehicles) -> VehicleOut:
+def create_vehicle(body: VehicleCreate, vehicles: VehicleAdmin) -> VehicleOut:
     """Store a vehicle profile; omitted fields take the documented defaults."""
     return vehicles.create(body)
 

@@ -29,13 +29,18 @@ def vehicle_out(record: VehicleRecord) -> VehicleOut:
 
 
 class VehicleService:
-    def __init__(self, session: Session) -> None:
+    def __init__(self, session: Session, tenant_id: str) -> None:
         self.session = session
+        self.tenant_id = tenant_id
         self.vehicles = VehicleRepository(session)
 
     def create(self, body: VehicleCreate, vehicle_id: str | None = None) -> VehicleOut:
         core_vehicle(body)
-        record = VehicleRecord(name=body.name, **body.model_dump(include=set(PROFILE_FIELDS)))
+        record = VehicleRecord(
+            name=body.name,
+            tenant_id=self.tenant_id,
+            **body.model_dump(include=set(PROFILE_FIELDS)),
+        )
         if vehicle_id is not None:
             record.id = vehicle_id
         self.vehicles.add(record)
@@ -43,13 +48,13 @@ class VehicleService:
         return vehicle_out(record)
 
     def get(self, vehicle_id: str) -> VehicleOut:
-        record = self.vehicles.get(vehicle_id)
+        record = self.vehicles.get(vehicle_id, self.tenant_id)
         if record is None:
             raise VehicleNotFound(f"no vehicle with id {vehicle_id!r}")
         return vehicle_out(record)
 
     def page(self, page: PageParams) -> VehiclePage:
-        records = self.vehicles.page(page.cursor, page.limit + 1)
+        records = self.vehicles.page(self.tenant_id, page.cursor, page.limit + 1)
         items = [vehicle_out(record) for record in records[: page.limit]]
         next_cursor = items[-1].id if len(records) > page.limit else None
         return VehiclePage(items=items, next_cursor=next_cursor)

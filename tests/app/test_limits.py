@@ -143,3 +143,48 @@ def test_limits_are_in_the_openapi_descriptions(client: TestClient) -> None:
         "PLANNER_SAFETY_DISTANCES_M",
     ):
         assert name in document, name
+
+
+def test_nul_characters_are_refused_everywhere(client: TestClient) -> None:
+    city_id = client.post("/v1/cities", json={"name": "c"}).json()["id"]
+    assert_problem(client.post("/v1/cities", json={"name": "a\x00b"}), 422, "invalid_characters")
+    assert_problem(client.get("/v1/cities/a%00b"), 422, "invalid_characters")
+    assert_problem(client.get("/v1/cities", params={"cursor": "a\x00"}), 422, "invalid_characters")
+    upload = collection(
+        {
+            "type": "Feature",
+            "id": "x\x00",
+            "geometry": {"type": "Point", "coordinates": lonlat(0, 0)},
+        }
+    )
+    response = client.put(f"/v1/cities/{city_id}/charging-stations", json=upload)
+    assert_problem(response, 422, "invalid_characters")
+    escaped = client.post("/v1/cities", json={"name": "a\\u0000b"})
+    assert escaped.status_code == 201 and escaped.json()["name"] == "a\\u0000b"
+    assert_problem(
+        client.get("/v1/cities/x", headers={"Authorization": "Bearer a\tb"}), 401, "invalid_token"
+    )
+
+
+def test_planning_slots_queue_then_answer_busy(make_client: MakeClient) -> None:
+    client = make_client(planning_concurrency=1, planning_queue_wait_s=0.2)
+    city_id = city_with_buildings(client)
+    vehicle_id = client.post("/v1/vehicles", json={}).json()["id"]
+    path = {
+        "city_id": city_id,
+        "vehicle_id": vehicle_id,
+        "start": lonlat(-150, -150),
+        "goal": lonlat(150, 150),
+    }
+    slots = client.app.state.resources.planning_slots  # type: ignore[attr-defined]
+    assert slots.acquire(timeout=1)
+    try:
+        response = client.post("/v1/paths", json=path)
+        assert_problem(response, 503, "planner_busy")
+        assert response.headers["Retry-After"] == "2"
+        assert_problem(
+            client.post("/v1/plans", json=_job(city_id, vehicle_id)), 503, "planner_busy"
+        )
+    finally:
+        slots.release()
+    assert client.post("/v1/paths", json=path).status_code == 200

@@ -60,3 +60,70 @@ def test_models_match_migrations(engine: Engine) -> None:
     with engine.connect() as connection:
         differences = compare_metadata(MigrationContext.configure(connection), Base.metadata)
     assert differences == []
+
+
+def test_existing_rows_join_the_default_tenant(engine: Engine) -> None:
+    """A database from before tenants keeps its data: 0002 gives every city, vehicle and plan
+    to the tenant `default`, which a key of that tenant then sees."""
+    config = alembic_config()
+    with engine.begin() as connection:
+        config.attributes["connection"] = connection
+        command.upgrade(config, "0001")
+    now = "2026-01-01 00:00:00"
+    with engine.begin() as connection:
+        connection.execute(
+            text(
+                "INSERT INTO cities (id, name, building_version, building_count, updated_at, "
+                "created_at) VALUES ('c1', 'old', 0, 0, :now, :now)"
+            ),
+            {"now": now},
+        )
+        columns = ", ".join(
+            f"{name}"
+            for name in (
+                "empty_mass_kg",
+                "battery_mass_kg",
+                "max_payload_kg",
+                "battery_wh",
+                "cruise_speed_mps",
+                "lift_to_drag",
+                "efficiency",
+                "min_turn_radius_m",
+                "min_vertical_radius_m",
+                "max_climb_deg",
+                "max_descent_deg",
+                "descent_recovery",
+            )
+        )
+        connection.execute(
+            text(
+                f"INSERT INTO vehicles (id, name, {columns}, vertical_takeoff, created_at) "
+                f"VALUES ('v1', 'old', {', '.join(['1'] * 12)}, true, :now)"
+            ),
+            {"now": now},
+        )
+        connection.execute(
+            text(
+                "INSERT INTO plans (id, city_id, city_version, vehicle_id, status, request_json, "
+                "summary_json, unserved_json, route_json, created_at) VALUES ('p1', 'c1', 0, "
+                "'v1', 'complete', '{}', '{}', '[]', '{}', :now)"
+            ),
+            {"now": now},
+        )
+    upgrade_to_head(engine)
+    with engine.connect() as connection:
+        for table in ("cities", "vehicles", "plans"):
+            tenants = connection.execute(text(f"SELECT tenant_id FROM {table}")).scalars().all()
+            assert tenants == ["default"], table
+        names = connection.execute(text("SELECT name FROM tenants")).scalars().all()
+        assert names == ["default"]
+
+
+def test_foreign_keys_are_on_after_migrating(tmp_path: Path) -> None:
+    engine = build_engine(Settings(database_url=f"sqlite:///{tmp_path / 'fk.db'}"))
+    try:
+        upgrade_to_head(engine)
+        with engine.connect() as connection:
+            assert connection.exec_driver_sql("PRAGMA foreign_keys").scalar() == 1
+    finally:
+        engine.dispose()

@@ -1,0 +1,1 @@
+"""API keys, roles and tenants: who may call the service, and whose resources they see."""

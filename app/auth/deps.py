@@ -1,0 +1,72 @@
+"""The authentication dependency of every protected endpoint.
+
+`Authorization: Bearer <key>` (RFC 6750). No header: 401 `unauthenticated`; a header that is
+not a bearer key, or an unknown or revoked key: 401 `invalid_token`; a role that may not call
+the endpoint: 403 `forbidden`. Both carry `WWW-Authenticate: Bearer`. The tenant is put on the
+request state for the access log; the key itself goes nowhere.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Annotated
+
+from fastapi import Depends, Request, Security
+from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
+
+from app.auth.schemas import Role
+from app.auth.service import KeyService, Principal
+from app.deps import SessionDep
+from app.errors import Forbidden, InvalidToken, Unauthenticated
+
+MAX_KEY_LENGTH = 200
+
+bearer_scheme = HTTPBearer(
+    auto_error=False,
+    scheme_name="ApiKey",
+    description="`Authorization: Bearer <key>`. Keys come from `POST /v1/keys` (admin), from "
+    "PLANNER_ADMIN_API_KEY or from `python -m app keys create`.",
+)
+
+BearerCredentials = Annotated[HTTPAuthorizationCredentials | None, Security(bearer_scheme)]
+
+
+def authenticate(request: Request, session: SessionDep) -> Principal:
+    header = request.headers.get("authorization")
+    if header is None:
+        raise Unauthenticated()
+    scheme, _, secret = header.strip().partition(" ")
+    secret = secret.strip()
+    if (
+        scheme.lower() != "bearer"
+        or not secret
+        or len(secret) > MAX_KEY_LENGTH
+        or not (secret.isascii() and secret.isprintable())
+    ):
+        raise InvalidToken("expected `Authorization: Bearer <key>`")
+    principal = KeyService(session).authenticate(secret)
+    if principal is None:
+        raise InvalidToken("unknown or revoked key")
+    request.state.tenant = principal.tenant
+    return principal
+
+
+def require_role(*roles: Role) -> Callable[..., Principal]:
+    """A dependency admitting keys of `roles` (and admin keys, which hold every role)."""
+    allowed = frozenset(roles) | {"admin"}
+
+    def dependency(request: Request, session: SessionDep, _: BearerCredentials) -> Principal:
+        principal = authenticate(request, session)
+        if principal.role not in allowed:
+            raise Forbidden(
+                f"a {principal.role} key may not do this; needs {' or '.join(sorted(allowed))}"
+            )
+        return principal
+
+    return dependency
+
+
+AdminPrincipal = Annotated[Principal, Depends(require_role("admin"))]
+OperatorPrincipal = Annotated[Principal, Depends(require_role("operator"))]
+DispatcherPrincipal = Annotated[Principal, Depends(require_role("dispatcher"))]
+ReaderPrincipal = Annotated[Principal, Depends(require_role("operator", "dispatcher"))]

@@ -1,0 +1,54 @@
+"""Bodies of the key management endpoints. No response ever carries a key's hash; the key
+itself appears once, in the answer to its creation."""
+
+from __future__ import annotations
+
+from datetime import datetime
+from typing import Literal
+
+from pydantic import BaseModel, ConfigDict, Field
+
+from app.common.pagination import PageMeta
+
+Role = Literal["admin", "operator", "dispatcher"]
+ROLES: tuple[Role, ...] = ("admin", "operator", "dispatcher")
+TENANT_PATTERN = r"^[a-z0-9][a-z0-9_-]{0,31}$"
+
+ROLE_DESCRIPTION = (
+    "`admin`: manages the keys of every tenant, and has operator and dispatcher rights in its "
+    "own tenant. `operator`: cities, buildings, charging stations, vehicles. `dispatcher`: "
+    "paths and plans; reads cities, buildings, stations and vehicles."
+)
+
+
+class KeyCreate(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+    role: Role = Field(description=ROLE_DESCRIPTION)
+    tenant: str = Field(
+        pattern=TENANT_PATTERN,
+        description="Tenant name (created on first use). Resources are visible only to keys "
+        "of the tenant that created them.",
+    )
+    name: str | None = Field(default=None, max_length=200, description="A label for people.")
+
+
+class KeyOut(BaseModel):
+    id: str
+    prefix: str = Field(description="The key's first characters, to recognise it in lists.")
+    role: Role
+    tenant: str
+    name: str | None
+    created_at: datetime
+    revoked_at: datetime | None
+
+
+class KeyCreated(KeyOut):
+    key: str = Field(
+        description="The secret, shown only in this answer: send it as "
+        "`Authorization: Bearer <key>`. Only its SHA-256 hash is stored."
+    )
+
+
+class KeyPage(PageMeta):
+    items: list[KeyOut]
