@@ -30,6 +30,8 @@ services:
       PLANNER_DATABASE_URL: postgresql+psycopg://planner:planner@postgres:5432/planner
       PLANNER_MIGRATE_ON_STARTUP: "false"
       PLANNER_PLANNING_TIME_BUDGET_S: "10"
+      # The first admin key (stored hashed at startup): set your own in the environment.
+      PLANNER_ADMIN_API_KEY: ${PLANNER_ADMIN_API_KEY:?set PLANNER_ADMIN_API_KEY (24+ characters)}
     ports:
       - "127.0.0.1:8000:8000"
     depends_on:

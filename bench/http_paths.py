@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import secrets
 import socket
 import statistics
 import subprocess
@@ -37,9 +38,15 @@ CENTER = (139.70, 35.69)
 """Where the synthetic city is placed (any land-sized spot works: it is projected back)."""
 
 
+ADMIN_KEY = "bench-" + secrets.token_urlsafe(24)
+"""The admin key the benchmark servers start with (PLANNER_ADMIN_API_KEY)."""
+AUTH = {"Authorization": f"Bearer {ADMIN_KEY}"}
+
+
 @contextmanager
 def serve(environment: dict[str, str], timeout_s: float = 60.0) -> Iterator[str]:
-    """Run uvicorn with `environment` on a free loopback port until the block ends."""
+    """Run uvicorn with `environment` (and the benchmark's admin key) on a free loopback port
+    until the block ends."""
     with socket.socket() as probe:
         probe.bind(("127.0.0.1", 0))
         port = probe.getsockname()[1]
@@ -57,7 +64,7 @@ def serve(environment: dict[str, str], timeout_s: float = 60.0) -> Iterator[str]
             "warning",
         ],
         cwd=ROOT,
-        env={**os.environ, **environment},
+        env={**os.environ, "PLANNER_ADMIN_API_KEY": ADMIN_KEY, **environment},
     )
     url = f"http://127.0.0.1:{port}"
     try:
@@ -149,7 +156,7 @@ def main(argv: list[str] | None = None) -> int:
     with (
         tempfile.TemporaryDirectory() as scratch,
         serve({"PLANNER_DATABASE_URL": f"sqlite:///{scratch}/bench.db"}) as url,
-        httpx.Client(base_url=url, timeout=60) as http,
+        httpx.Client(base_url=url, timeout=60, headers=AUTH) as http,
     ):
         city_id = http.post("/v1/cities", json={"name": "E14", "center": list(CENTER)}).json()["id"]
         http.put(f"/v1/cities/{city_id}/buildings", json=document).raise_for_status()

@@ -28,7 +28,7 @@ from shapely.geometry import shape
 from sqlalchemy import create_engine, text
 
 from app.cities.projection import LocalProjection
-from bench.http_paths import serve
+from bench.http_paths import AUTH, serve
 
 DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
 TOKYO = DATA / "tokyo-chiyoda-chuo-minato-buildings.geojson"
@@ -63,7 +63,7 @@ def free_points(
 
 
 def run(label: str, environment: dict[str, str], body: bytes, points: list[list[float]]) -> None:
-    with serve(environment) as url, httpx.Client(base_url=url, timeout=600) as http:
+    with serve(environment) as url, httpx.Client(base_url=url, timeout=600, headers=AUTH) as http:
         city_id = http.post("/v1/cities", json={"name": "Tokyo"}).json()["id"]
         began = time.perf_counter()
         response = http.put(
