@@ -20,7 +20,7 @@ import itertools
 import math
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -60,6 +60,7 @@ SAMPLES_PER_RADIUS = 0.25
 """Flyable paths use 98 % of the pitch limits and 103 % of the vertical radius, sampled at most
 a quarter of the smaller turning radius apart: the polyline's chords then stay within the
 vehicle's limits as the verifier measures them."""
+HELIX_HEADINGS = (0.0, math.pi / 2, math.pi, -math.pi / 2)
 SEARCH_EXPANSIONS = 1500
 FALLBACK_SHARE = 0.4
 """Share of the remaining budget each altitude of the visibility-graph fallback may use."""
@@ -156,12 +157,19 @@ def _configurations(points: Sequence[Point3], vehicle: Vehicle) -> list[Configur
     return poses
 
 
-def flyable_samples(points: Sequence[Point3], vehicle: Vehicle, step: float
+def flyable_samples(points: Sequence[Point3], vehicle: Vehicle, step: float, *,
+                   start_turn: float = 0.0, end_turn: float = 0.0
                    ) -> tuple[FloatArray, tuple[Configuration, ...]] | None:
     """Samples (at most `step` apart) of the 3D Dubins path through distinct waypoints, and
-    the poses used at them; None where a Dubins path is missing. Shared with the benchmark's
-    baselines, so that every planner is made flyable the same way."""
+    the poses used at them; None where a Dubins path is missing. `start_turn` and `end_turn`
+    turn the heading at the first and last pose (radians), for helices over an end point.
+    Shared with the benchmark's baselines, so that every planner is made flyable the same
+    way."""
     poses = _configurations(points, vehicle)
+    if start_turn:
+        poses[0] = replace(poses[0], heading_rad=poses[0].heading_rad + start_turn)
+    if end_turn:
+        poses[-1] = replace(poses[-1], heading_rad=poses[-1].heading_rad + end_turn)
     # What the client flies is the polyline through the samples, and a chord across a turn
     # reads steeper and bends harder in pitch than the arc it cuts: sample finely against the
     # radii and keep a little headroom on the limits, so the polyline itself stays within them.
@@ -296,9 +304,21 @@ def plan_leg(
         if attempt.end == "helix":
             points.append(g)
         flown = _dedupe(points)
-        smoothed = flyable_samples(flown, vehicle, params.sample_step_m) if len(flown) > 1 else (
-            np.asarray([flown[0]]), tuple(_configurations(flown, vehicle)))
-        if smoothed is None or _touches(layer, smoothed[0], hard, exempt):
+        smoothed = None
+        # A helix may turn either way and leave in any direction: where the first one
+        # touches a building beside the start or goal, the others are tried.
+        turns = HELIX_HEADINGS if "helix" in (attempt.start, attempt.end) else (0.0,)
+        for turn in turns:
+            candidate = flyable_samples(
+                flown, vehicle, params.sample_step_m,
+                start_turn=turn if attempt.start == "helix" else 0.0,
+                end_turn=turn if attempt.end == "helix" else 0.0,
+            ) if len(flown) > 1 else (np.asarray([flown[0]]),
+                                      tuple(_configurations(flown, vehicle)))
+            if candidate is not None and not _touches(layer, candidate[0], hard, exempt):
+                smoothed = candidate
+                break
+        if smoothed is None:
             last = _failure(FailureReason.BLOCKED,
                             "the flyable path could not keep clear of the envelopes",
                             obstacles, None, found.decisions)
