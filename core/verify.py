@@ -252,15 +252,20 @@ def _pairs_bound(
     piece_owner = owner[:-1][inner]
     d0, d1 = squared[:-1][inner], squared[1:][inner]
     s = piece_length[index[:-1][inner]]
-    t = np.clip(0.5 * (s - (d1 - d0) / s), 0.0, s)
-    concave = d0 + t * (d1 - d0) / s - t * (s - t)
+    # A piece too short to divide by is as close as its nearer end.
+    tiny = s < 1e-9
+    s_safe = np.where(tiny, 1.0, s)
+    t = np.clip(0.5 * (s_safe - (d1 - d0) / s_safe), 0.0, s_safe)
+    concave = np.where(tiny, np.minimum(d0, d1), d0 + t * (d1 - d0) / s_safe - t * (s_safe - t))
     # Exact horizontal distance of the piece and the least height over the roof at either
     # end (dv is monotone along a piece): exact for level and vertical flight.
     ends = np.stack((xyz[:-1, :2][inner], xyz[1:, :2][inner]), axis=1)
     dh_piece = shapely.distance(shapely.linestrings(ends), prisms.footprints[piece_owner])
     dv_piece = np.minimum(dv[:-1][inner], dv[1:][inner])
     separate = dh_piece * dh_piece + dv_piece * dv_piece
-    candidates = np.concatenate((squared, np.maximum(concave, separate)))
+    # A NaN must never pass for clearance: count it as touching.
+    candidates = np.nan_to_num(np.concatenate((squared, np.maximum(concave, separate))),
+                               nan=0.0)
     owners = np.concatenate((owner, piece_owner))
     k = int(np.argmin(candidates))
     return math.sqrt(max(float(candidates[k]), 0.0)), int(owners[k])
@@ -293,7 +298,8 @@ def _shape(points: FloatArray, vertical_ends: bool) -> tuple[float, float, float
     vertical_curvature = np.abs(np.diff(pitch)) / (0.5 * (length[:-1] + length[1:]))
 
     def peak(values: np.ndarray) -> float:
-        return float(values.max()) if len(values) else 0.0
+        # A NaN (a step too short to measure) must read as a violation, never as a pass.
+        return float(np.nan_to_num(values, nan=np.inf).max()) if len(values) else 0.0
 
     pitch_deg = np.degrees(pitch)
     return (

@@ -252,3 +252,13 @@ def test_violations_of_a_real_path() -> None:
     found = violations(report, Vehicle(), PlanningParams())
     assert any("clearance" in f for f in found)  # take-off 0 m from the block's corner
     assert any("climb" in f for f in found) and any("descent" in f for f in found)
+
+
+def test_a_vanishing_step_inside_a_building_is_not_clear() -> None:
+    """Found by hypothesis: a step of 1e-262 m made the piece bound NaN, and NaN passed for
+    clearance. Degenerate steps must read as their nearer end, and NaN as touching."""
+    prisms = PrismSet([Building(shapely.box(0, 0, 10, 10), 20.0, "a")])
+    samples = np.array([[5.0, 5.0, 0.0], [5.0, 5.0, 1e-262], [5.0, 5.0, 2e-262]])
+    report = verify_path(samples, prisms, vertical_ends=True)
+    assert report.min_clearance_m == 0.0
+    assert report.nearest_building_id == "a"
