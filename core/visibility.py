@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
@@ -28,7 +28,10 @@ CORRIDOR_SHARE = 0.3
 """Envelopes within CORRIDOR_MIN_M (or this share of the leg's length, if more) of the
 straight line take part."""
 REPARENT_TRIES = 8
+PROBE_POPS = 150
+"""Node expansions of the short search from each end that proves an enclosed end quickly."""
 MAX_EDGE_M = 250.0
+DENSE_NODES = 600
 """Longest edge the graph search relaxes (the result is pulled taut with longer ones)."""
 """How many alternative predecessors a node whose edge proved blocked may try."""
 
@@ -50,19 +53,10 @@ def shortest_level_path(
     nodes = _nodes(layer, start, goal, altitude_m, grow_m, hard_grow_m, top_margin_m,
                    clearance_m, skip)
     xy = np.asarray(nodes, dtype=float)
-    n = len(xy)
-    goal_index = 1
-    g = np.full(n, np.inf)
-    parent = np.full(n, -1, dtype=np.int64)
-    verified = np.zeros(n, dtype=bool)
-    closed = np.zeros(n, dtype=bool)
-    heuristic = np.hypot(xy[:, 0] - xy[goal_index, 0], xy[:, 1] - xy[goal_index, 1])
-    g[0] = 0.0
-    verified[0] = True
     blocked: set[tuple[int, int]] = set()
 
     def free(a: int, b: int) -> bool:
-        if (a, b) in blocked:
+        if (a, b) in blocked or (b, a) in blocked:
             return False
         p0 = (xy[a, 0], xy[a, 1], altitude_m)
         p1 = (xy[b, 0], xy[b, 1], altitude_m)
@@ -79,33 +73,19 @@ def shortest_level_path(
         blocked.add((a, b))
         return False
 
-    while True:
-        if time.perf_counter() > deadline:
-            return None
-        f = np.where(closed, np.inf, g + heuristic)
-        v = int(np.argmin(f))
-        if not math.isfinite(f[v]):
-            return None
-        if not verified[v]:
-            if free(int(parent[v]), v):
-                verified[v] = True
-            else:
-                _reparent(v, xy, g, parent, verified, closed, free)
-                continue
-        closed[v] = True
-        if v == goal_index:
+    # A start or goal walled in at this altitude would make a full search explore everything
+    # reachable from the other end before giving up: a short search from each end first
+    # either finds the way, or proves that end enclosed.
+    path: list[int] | None = None
+    for source, target, pops in ((0, 1, PROBE_POPS), (1, 0, PROBE_POPS), (0, 1, None)):
+        found, exhausted = _lazy_astar(xy, source, target, free, deadline, pops)
+        if found is not None:
+            path = found if source == 0 else found[::-1]
             break
-        step = np.hypot(xy[:, 0] - xy[v, 0], xy[:, 1] - xy[v, 1])
-        # Short edges only: in a dense city long ones are nearly always blocked, and each
-        # costs a check against every envelope along it; the path is pulled taut afterwards.
-        better = (~closed) & (step <= MAX_EDGE_M) & (g[v] + step < g - 1e-9)
-        g[better] = g[v] + step[better]
-        parent[better] = v
-        verified[better] = False
-    path = [goal_index]
-    while path[-1] != 0:
-        path.append(int(parent[path[-1]]))
-    path.reverse()
+        if exhausted or time.perf_counter() > deadline:
+            return None
+    if path is None:
+        return None
     taut = [path[0]]
     k = 0
     while k < len(path) - 1:
@@ -115,6 +95,55 @@ def shortest_level_path(
         taut.append(path[far])
         k = far
     return [(float(xy[i, 0]), float(xy[i, 1])) for i in taut]
+
+
+def _lazy_astar(xy: np.ndarray, source: int, target: int, free: Callable[[int, int], bool],
+                deadline: float, max_pops: int | None) -> tuple[list[int] | None, bool]:
+    """Lazy A* from node `source` to `target` (edges checked only when used). Returns the node
+    path, or None and whether the search was exhausted (no path at all) rather than stopped
+    by `max_pops` or the deadline."""
+    n = len(xy)
+    g = np.full(n, np.inf)
+    parent = np.full(n, -1, dtype=np.int64)
+    verified = np.zeros(n, dtype=bool)
+    closed = np.zeros(n, dtype=bool)
+    heuristic = np.hypot(xy[:, 0] - xy[target, 0], xy[:, 1] - xy[target, 1])
+    g[source] = 0.0
+    verified[source] = True
+    pops = 0
+    while True:
+        if time.perf_counter() > deadline or (max_pops is not None and pops >= max_pops):
+            return None, False
+        pops += 1
+        f = np.where(closed, np.inf, g + heuristic)
+        v = int(np.argmin(f))
+        if not math.isfinite(f[v]):
+            return None, True
+        if not verified[v]:
+            if free(int(parent[v]), v):
+                verified[v] = True
+            else:
+                _reparent(v, xy, g, parent, verified, closed, free)
+                continue
+        closed[v] = True
+        if v == target:
+            break
+        step = np.hypot(xy[:, 0] - xy[v, 0], xy[:, 1] - xy[v, 1])
+        # In a dense graph short edges only (and the one to the target): long ones are nearly
+        # always blocked there, and each costs a check against every envelope along it; the
+        # path is pulled taut afterwards. A sparse graph keeps every edge, or it could fall
+        # apart.
+        reach = step <= MAX_EDGE_M if n > DENSE_NODES else np.ones(n, dtype=bool)
+        reach[target] = True
+        better = (~closed) & reach & (g[v] + step < g - 1e-9)
+        g[better] = g[v] + step[better]
+        parent[better] = v
+        verified[better] = False
+    path = [target]
+    while path[-1] != source:
+        path.append(int(parent[path[-1]]))
+    path.reverse()
+    return path, False
 
 
 def _reparent(v: int, xy: np.ndarray, g: np.ndarray, parent: np.ndarray, verified: np.ndarray,
