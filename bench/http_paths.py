@@ -12,17 +12,10 @@ connection. Targets (issue 4): median <= 30 ms, p99 <= 100 ms.
 from __future__ import annotations
 
 import argparse
-import os
-import secrets
-import socket
 import statistics
-import subprocess
 import sys
 import tempfile
 import time
-from collections.abc import Iterator
-from contextlib import contextmanager
-from pathlib import Path
 from typing import Any
 
 import httpx
@@ -30,58 +23,12 @@ import numpy as np
 import shapely
 
 from app.cities.projection import LocalProjection
+from bench.server import AUTH, serve
 from core.model import Building
 from core.scenarios import table3_instance
 
-ROOT = Path(__file__).resolve().parents[1]
 CENTER = (139.70, 35.69)
 """Where the synthetic city is placed (any land-sized spot works: it is projected back)."""
-
-
-ADMIN_KEY = "bench-" + secrets.token_urlsafe(24)
-"""The admin key the benchmark servers start with (PLANNER_ADMIN_API_KEY)."""
-AUTH = {"Authorization": f"Bearer {ADMIN_KEY}"}
-
-
-@contextmanager
-def serve(environment: dict[str, str], timeout_s: float = 60.0) -> Iterator[str]:
-    """Run uvicorn with `environment` (and the benchmark's admin key) on a free loopback port
-    until the block ends."""
-    with socket.socket() as probe:
-        probe.bind(("127.0.0.1", 0))
-        port = probe.getsockname()[1]
-    process = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "uvicorn",
-            "app.main:app",
-            "--host",
-            "127.0.0.1",
-            "--port",
-            str(port),
-            "--log-level",
-            "warning",
-        ],
-        cwd=ROOT,
-        env={**os.environ, "PLANNER_ADMIN_API_KEY": ADMIN_KEY, **environment},
-    )
-    url = f"http://127.0.0.1:{port}"
-    try:
-        deadline = time.monotonic() + timeout_s
-        while True:
-            try:
-                if httpx.get(f"{url}/readyz", timeout=1).status_code == 200:
-                    break
-            except httpx.TransportError:
-                pass
-            if process.poll() is not None or time.monotonic() > deadline:
-                raise RuntimeError("the server did not become ready")
-            time.sleep(0.2)
-        yield url
-    finally:
-        process.terminate()
-        process.wait(timeout=30)
 
 
 def to_geojson(

@@ -20,11 +20,8 @@ inconsistent plans, throughput and p50/p99 latency per endpoint. Nothing leaves 
 from __future__ import annotations
 
 import argparse
-import os
 import secrets
-import socket
 import statistics
-import subprocess
 import sys
 import tempfile
 import threading
@@ -41,10 +38,10 @@ import shapely
 from shapely.geometry import shape
 
 from app.cities.projection import LocalProjection
+from bench.server import serve
 from core.model import Building
 from core.verify import PrismSet, verify_path
 
-ROOT = Path(__file__).resolve().parents[1]
 CENTER = (24.9384, 60.1699)
 SPACING_M = 60.0
 SAFETY_M = 5.0
@@ -127,43 +124,6 @@ def percentile(values: list[float], q: float) -> float:
     if not values:
         return float("nan")
     return float(np.percentile(np.asarray(values), q))
-
-
-def serve(environment: dict[str, str], log_path: Path) -> tuple[subprocess.Popen[bytes], str]:
-    with socket.socket() as probe:
-        probe.bind(("127.0.0.1", 0))
-        port = probe.getsockname()[1]
-    log = log_path.open("wb")
-    process = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "uvicorn",
-            "app.main:app",
-            "--host",
-            "127.0.0.1",
-            "--port",
-            str(port),
-            "--no-access-log",
-            "--log-level",
-            "warning",
-        ],
-        cwd=ROOT,
-        env={**os.environ, **environment},
-        stdout=subprocess.DEVNULL,
-        stderr=log,
-    )
-    url = f"http://127.0.0.1:{port}"
-    deadline = time.monotonic() + 60
-    while True:
-        try:
-            if httpx.get(f"{url}/readyz", timeout=1).status_code == 200:
-                return process, url
-        except httpx.TransportError:
-            pass
-        if process.poll() is not None or time.monotonic() > deadline:
-            raise SystemExit(f"server did not start; see {log_path}")
-        time.sleep(0.2)
 
 
 def dispatch(
@@ -271,10 +231,9 @@ def main(argv: list[str] | None = None) -> int:
     }
     if args.database_schema:
         environment["PLANNER_DATABASE_SCHEMA"] = args.database_schema
-    process, url = serve(environment, workdir / "server.log")
     results = Results()
     documents: dict[int, dict[str, Any]] = {}
-    try:
+    with serve(environment, log_path=workdir / "server.log") as url:
         with httpx.Client(
             base_url=url, timeout=120, headers={"Authorization": f"Bearer {admin_key}"}
         ) as http:
@@ -371,9 +330,6 @@ def main(argv: list[str] | None = None) -> int:
                         unsafe += 1
                         inconsistent += 1
                         break
-    finally:
-        process.terminate()
-        process.wait(timeout=30)
 
     errors = {
         k: v

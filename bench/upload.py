@@ -28,7 +28,7 @@ from shapely.geometry import shape
 from sqlalchemy import create_engine, text
 
 from app.cities.projection import LocalProjection
-from bench.http_paths import AUTH, serve
+from bench.server import AUTH, serve
 
 DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
 TOKYO = DATA / "tokyo-chiyoda-chuo-minato-buildings.geojson"

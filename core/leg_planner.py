@@ -275,9 +275,8 @@ def plan_leg(
             strategy=attempt.order or strategy, deadline=deadline,
             max_expansions=attempt.expansions or SEARCH_EXPANSIONS,
         )
-        ids = [b.id for b in obstacles.buildings]
-        found = LegSearch(layer, ids, node_start, search_goal, settings, exempt=exempt,
-                          climb_over_start=attempt.over_start).run()
+        found = LegSearch(layer, obstacles.building_ids, node_start, search_goal, settings,
+                          exempt=exempt, climb_over_start=attempt.over_start).run()
         if (isinstance(found, SearchFailure) and found.reason is FailureReason.BLOCKED
                 and attempt.over_start and attempt.column_goal):
             found = _level_fallback(layer, node_start, g, settings, exempt,

@@ -52,8 +52,6 @@ so the new segments clear them by a margin instead of grazing them (a grazing se
 judged by rounding, and the search then creeps along the boundary)."""
 MAX_CLUSTER_ROUNDS = 6
 """How many times a cluster may grow by the neighbours its fly-around points fall into."""
-HEURISTIC_WEIGHT = 1.0
-"""Weight of the estimate in best-first search: 1 is A*; more expands fewer states."""
 MAX_PENDING = 16
 """Deepest pending stack: deeper means the search is circling, not progressing."""
 
@@ -523,8 +521,7 @@ class LegSearch:
 
         def push(state: _State) -> None:
             if best_first:
-                state.f = state.g + HEURISTIC_WEIGHT * self._heuristic(state.position,
-                                                                       state.pending)
+                state.f = state.g + self._heuristic(state.position, state.pending)
                 heapq.heappush(frontier, (state.f, next(counter), state))
             else:
                 stack.append(state)

@@ -200,16 +200,6 @@ class EnvelopeLayer:
         found = self._tree.query(geometry, predicate="dwithin", distance=grow_m + 1e-6)
         return np.asarray(found, dtype=np.int64)
 
-    def near_points(self, xy: FloatArray, grow_m: float) -> np.ndarray:
-        """Indices of envelopes near any of the points (an (N, 2) array)."""
-        if len(self.envelopes) == 0 or len(xy) == 0:
-            return np.zeros(0, dtype=np.int64)
-        lo = xy.min(axis=0)
-        hi = xy.max(axis=0)
-        found = self._tree.query(shapely.box(lo[0], lo[1], hi[0], hi[1]), predicate="dwithin",
-                                 distance=grow_m + 1e-6)
-        return np.asarray(found, dtype=np.int64)
-
     # -- narrow phase ------------------------------------------------------------------------
     def _local(self, idx: np.ndarray, x: FloatArray, y: FloatArray, grow_m: float
                ) -> tuple[FloatArray, FloatArray]:
@@ -441,6 +431,7 @@ class ObstacleIndex:
 
     def __init__(self, buildings: Sequence[Building]) -> None:
         self.buildings: tuple[Building, ...] = tuple(buildings)
+        self.building_ids: tuple[str, ...] = tuple(b.id for b in self.buildings)
         self._layers: dict[float, EnvelopeLayer] = {}
         self._lock = threading.Lock()
         self._prisms: PrismSet | None = None

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 
 import numpy as np
 
@@ -186,8 +186,3 @@ def _nodes(layer: EnvelopeLayer, start: Point2, goal: Point2, altitude_m: float,
             if not layer.containing((*corner, altitude_m), hard_grow_m, top_margin_m):
                 nodes.append(corner)
     return nodes
-
-
-def as_points(path: Sequence[Point2], altitude_m: float) -> list[tuple[float, float, float]]:
-    """The path's corners at the altitude, in 3D."""
-    return [(x, y, altitude_m) for x, y in path]

@@ -1,0 +1,62 @@
+"""A real uvicorn serving the app on a free loopback port, for the HTTP benchmarks.
+
+One launcher for every benchmark that talks HTTP, so they all start the service the same way:
+the given settings (plus a benchmark admin key unless one is given), the service's own JSON
+access log only (uvicorn's would print query strings), ready when `/readyz` answers 200.
+"""
+
+from __future__ import annotations
+
+import os
+import secrets
+import socket
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+from contextlib import ExitStack, contextmanager
+from pathlib import Path
+
+import httpx
+
+ROOT = Path(__file__).resolve().parents[1]
+ADMIN_KEY = "bench-" + secrets.token_urlsafe(24)
+"""The admin key the benchmark servers start with (PLANNER_ADMIN_API_KEY)."""
+AUTH = {"Authorization": f"Bearer {ADMIN_KEY}"}
+
+
+@contextmanager
+def serve(environment: dict[str, str], *, log_path: Path | None = None,
+          timeout_s: float = 60.0) -> Iterator[str]:
+    """Run uvicorn with `environment` until the block ends and yield its base URL. The
+    server's stderr goes to `log_path` when given."""
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    with ExitStack() as stack:
+        log = stack.enter_context(log_path.open("wb")) if log_path is not None else None
+        process = subprocess.Popen(
+            [sys.executable, "-m", "uvicorn", "app.main:app", "--host", "127.0.0.1",
+             "--port", str(port), "--no-access-log", "--log-level", "warning"],
+            cwd=ROOT,
+            env={**os.environ, "PLANNER_ADMIN_API_KEY": ADMIN_KEY, **environment},
+            stdout=subprocess.DEVNULL if log is not None else None,
+            stderr=log,
+        )
+        url = f"http://127.0.0.1:{port}"
+        try:
+            deadline = time.monotonic() + timeout_s
+            while True:
+                try:
+                    if httpx.get(f"{url}/readyz", timeout=1).status_code == 200:
+                        break
+                except httpx.TransportError:
+                    pass
+                if process.poll() is not None or time.monotonic() > deadline:
+                    where = f"; see {log_path}" if log_path is not None else ""
+                    raise RuntimeError(f"the server did not become ready{where}")
+                time.sleep(0.2)
+            yield url
+        finally:
+            process.terminate()
+            process.wait(timeout=30)
