@@ -28,17 +28,26 @@ def configurations(n: int, seed: int = 0) -> list[tuple[Configuration, Configura
     out = []
     for i in range(n):
         kind = i % 3
-        a = Configuration(rng.uniform(0, 500), rng.uniform(0, 500), rng.uniform(0, 100),
-                          rng.uniform(-math.pi, math.pi),
-                          0.0 if kind == 0 else rng.uniform(-PITCH_RAD, PITCH_RAD))
+        a = Configuration(
+            rng.uniform(0, 500),
+            rng.uniform(0, 500),
+            rng.uniform(0, 100),
+            rng.uniform(-math.pi, math.pi),
+            0.0 if kind == 0 else rng.uniform(-PITCH_RAD, PITCH_RAD),
+        )
         if kind == 2:
             bx, by = a.x + rng.uniform(-50, 50), a.y + rng.uniform(-50, 50)
             dz = rng.uniform(-150, 150)
         else:
             bx, by = rng.uniform(0, 500), rng.uniform(0, 500)
             dz = 0.0 if kind == 0 else rng.uniform(-30, 30)
-        b = Configuration(bx, by, a.z + dz, rng.uniform(-math.pi, math.pi),
-                          0.0 if kind == 0 else rng.uniform(-PITCH_RAD, PITCH_RAD))
+        b = Configuration(
+            bx,
+            by,
+            a.z + dz,
+            rng.uniform(-math.pi, math.pi),
+            0.0 if kind == 0 else rng.uniform(-PITCH_RAD, PITCH_RAD),
+        )
         out.append((a, b))
     return out
 

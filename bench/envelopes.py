@@ -38,16 +38,25 @@ def load_buildings(path: Path) -> list[Building]:
     metres = math.radians(1.0) * EARTH_RADIUS_M
 
     def project(lonlat: FloatArray) -> FloatArray:
-        return np.column_stack(((lonlat[:, 0] - lon0) * metres * math.cos(math.radians(lat0)),
-                                (lonlat[:, 1] - lat0) * metres))
+        return np.column_stack(
+            (
+                (lonlat[:, 0] - lon0) * metres * math.cos(math.radians(lat0)),
+                (lonlat[:, 1] - lat0) * metres,
+            )
+        )
 
     shapes = shapely.transform(shapes, project)
     invalid = ~shapely.is_valid(shapes)
     shapes[invalid] = shapely.make_valid(shapes[invalid])
     buildings = []
     for index, (shape, feature) in enumerate(zip(shapes, features, strict=True)):
-        polygonal = shapely.union_all([g for g in shapely.get_parts(shape)
-                                       if isinstance(g, (shapely.Polygon, shapely.MultiPolygon))])
+        polygonal = shapely.union_all(
+            [
+                g
+                for g in shapely.get_parts(shape)
+                if isinstance(g, (shapely.Polygon, shapely.MultiPolygon))
+            ]
+        )
         if isinstance(polygonal, (shapely.Polygon, shapely.MultiPolygon)) and polygonal.area > 0:
             height = feature["properties"].get("measuredHeight") or 10.0
             buildings.append(Building(polygonal, float(height), str(index)))
@@ -65,8 +74,9 @@ def khachiyan_area(building: Building, r: float) -> float:
     points = np.unique(hull[np.argmax(hull @ unit.T, axis=0)] + r * unit, axis=0)
     center, shape = _khachiyan(points)
     ring_angles = (np.arange(64) + 0.5) * (2.0 * math.pi / 64)
-    ring = (r / math.cos(math.pi / 64)) * np.column_stack((np.cos(ring_angles),
-                                                           np.sin(ring_angles)))
+    ring = (r / math.cos(math.pi / 64)) * np.column_stack(
+        (np.cos(ring_angles), np.sin(ring_angles))
+    )
     check = (hull[:, None, :] + ring[None, :, :]).reshape(-1, 2) - center
     worst = float(np.einsum("ij,jk,ik->i", check, shape, check).max())
     return math.pi * worst / math.sqrt(float(np.linalg.det(shape)))
@@ -120,18 +130,25 @@ def main() -> None:
             envelopes = fit_envelopes(buildings, r)
             times.append(time.perf_counter() - t0)
         best = min(times)
-        print(f"{name}: {len(buildings)} buildings, r = {r} m: fit_envelopes {best:.3f} s, "
-              f"{len(buildings) / best:,.0f} buildings/s")
+        print(
+            f"{name}: {len(buildings)} buildings, r = {r} m: fit_envelopes {best:.3f} s, "
+            f"{len(buildings) / best:,.0f} buildings/s"
+        )
         rng = np.random.default_rng(0)
         sample = rng.choice(len(buildings), min(args.sample, len(buildings)), replace=False)
         reference = np.array([khachiyan_area(buildings[i], r) for i in sample])
-        ours = np.array([math.pi * envelopes[i].semi_major_m * envelopes[i].semi_minor_m
-                         for i in sample])
+        ours = np.array(
+            [math.pi * envelopes[i].semi_major_m * envelopes[i].semi_minor_m for i in sample]
+        )
         ratio = ours / reference
         quantiles = np.percentile(ratio, [0, 5, 25, 50, 75, 95, 99, 100])
-        print(f"  area / previous on {len(sample)} buildings: mean {ratio.mean():.4f}; "
-              + ", ".join(f"p{q} {v:.4f}" for q, v in zip((0, 5, 25, 50, 75, 95, 99, 100),
-                                                         quantiles, strict=True)))
+        print(
+            f"  area / previous on {len(sample)} buildings: mean {ratio.mean():.4f}; "
+            + ", ".join(
+                f"p{q} {v:.4f}"
+                for q, v in zip((0, 5, 25, 50, 75, 95, 99, 100), quantiles, strict=True)
+            )
+        )
 
 
 if __name__ == "__main__":

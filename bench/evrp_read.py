@@ -33,8 +33,7 @@ class EvrpInstance:
         ids = [self.depot, *self.customers, *self.stations]
         xy = np.array([self.coords[i] for i in ids], dtype=float)
         distance = np.hypot(*(xy[:, None, :] - xy[None, :, :]).transpose(2, 0, 1))
-        demand = np.array([self.demand.get(i, 0.0) if i in self.customers else 0.0
-                           for i in ids])
+        demand = np.array([self.demand.get(i, 0.0) if i in self.customers else 0.0 for i in ids])
         problem = RoutingProblem(
             num_customers=len(self.customers),
             cost=distance,

@@ -39,12 +39,18 @@ def main() -> None:
     args = parser.parse_args()
     strategies = ["energy", "paper"] if args.strategy == "both" else [args.strategy]
     vehicle = Vehicle(vertical_takeoff=args.vtol)
-    params = PlanningParams(cruise_altitude_m=60.0, max_altitude_m=90.0,
-                            safety_distance_m=args.safety, time_budget_s=5.0)
+    params = PlanningParams(
+        cruise_altitude_m=60.0,
+        max_altitude_m=90.0,
+        safety_distance_m=args.safety,
+        time_budget_s=5.0,
+    )
     times: dict[str, list[float]] = {s: [] for s in strategies}
     failures: dict[str, int] = {s: 0 for s in strategies}
-    print(f"{'inst':5} {'seed':>4} {'strategy':8} {'time_ms':>8} {'len/straight':>12} "
-          f"{'energy_wh':>9} {'clear_m':>7}  decisions")
+    print(
+        f"{'inst':5} {'seed':>4} {'strategy':8} {'time_ms':>8} {'len/straight':>12} "
+        f"{'energy_wh':>9} {'clear_m':>7}  decisions"
+    )
     for name in TABLE3:
         for seed in range(args.seeds):
             scenario = table3_instance(name, seed)
@@ -57,8 +63,15 @@ def main() -> None:
                 result = None
                 for _ in range(args.repeats):
                     t0 = time.perf_counter()
-                    result = plan_leg(scenario.start, scenario.goal, index, vehicle, params,
-                                      0.0, strategy=strategy)
+                    result = plan_leg(
+                        scenario.start,
+                        scenario.goal,
+                        index,
+                        vehicle,
+                        params,
+                        0.0,
+                        strategy=strategy,
+                    )
                     runs.append(time.perf_counter() - t0)
                 elapsed = statistics.median(runs)
                 times[strategy].append(elapsed)
@@ -67,19 +80,25 @@ def main() -> None:
                     for d in result.decisions:
                         kinds[d.action] = kinds.get(d.action, 0) + 1
                     summary = ", ".join(f"{k} x{v}" for k, v in sorted(kinds.items()))
-                    print(f"{name:5} {seed:4d} {strategy:8} {elapsed * 1e3:8.1f} "
-                          f"{result.length_m / straight:12.4f} {result.energy_wh:9.2f} "
-                          f"{result.report.min_clearance_m:7.2f}  {summary}")
+                    print(
+                        f"{name:5} {seed:4d} {strategy:8} {elapsed * 1e3:8.1f} "
+                        f"{result.length_m / straight:12.4f} {result.energy_wh:9.2f} "
+                        f"{result.report.min_clearance_m:7.2f}  {summary}"
+                    )
                 else:
                     failures[strategy] += 1
-                    print(f"{name:5} {seed:4d} {strategy:8} {elapsed * 1e3:8.1f} FAILED "
-                          f"{result.reason.value if result else '?'}: "
-                          f"{result.message if result else ''}")
+                    print(
+                        f"{name:5} {seed:4d} {strategy:8} {elapsed * 1e3:8.1f} FAILED "
+                        f"{result.reason.value if result else '?'}: "
+                        f"{result.message if result else ''}"
+                    )
     for strategy in strategies:
         t = times[strategy]
-        print(f"\n{strategy}: {len(t)} legs, failures {failures[strategy]}; time median "
-              f"{statistics.median(t) * 1e3:.1f} ms, p95 {_percentile(t, 0.95) * 1e3:.1f} ms, "
-              f"max {max(t) * 1e3:.1f} ms")
+        print(
+            f"\n{strategy}: {len(t)} legs, failures {failures[strategy]}; time median "
+            f"{statistics.median(t) * 1e3:.1f} ms, p95 {_percentile(t, 0.95) * 1e3:.1f} ms, "
+            f"max {max(t) * 1e3:.1f} ms"
+        )
 
 
 if __name__ == "__main__":

@@ -33,8 +33,9 @@ from core.model import Building, PlanningParams, Vehicle
 from core.obstacles import ObstacleIndex
 from core.routing import ChargingStation, Customer, DeliveryJob, RoutingOptions, plan_deliveries
 
-DATA = (Path(__file__).resolve().parents[2] / "shared" / "data"
-        / "tokyo-marunouchi-buildings.geojson")
+DATA = (
+    Path(__file__).resolve().parents[2] / "shared" / "data" / "tokyo-marunouchi-buildings.geojson"
+)
 OUT = Path(__file__).resolve().parent / "out"
 JOB_HALF_SIDE_M = 500.0
 """The job's stops lie in a square of this half side about the data's centre."""
@@ -51,22 +52,27 @@ def load_marunouchi(path: Path = DATA) -> list[Building]:
     geometries = [shape(f["geometry"]) for f in features]
     lon0, lat0 = shapely.union_all([g.envelope for g in geometries]).centroid.coords[0]
     to_local = Transformer.from_crs(
-        "EPSG:4326", f"+proj=aeqd +lat_0={lat0} +lon_0={lon0} +datum=WGS84 +units=m",
-        always_xy=True)
+        "EPSG:4326", f"+proj=aeqd +lat_0={lat0} +lon_0={lon0} +datum=WGS84 +units=m", always_xy=True
+    )
     buildings = []
     for i, (feature, geometry) in enumerate(zip(features, geometries, strict=True)):
-        local = shapely.make_valid(shapely.transform(
-            geometry, lambda xy: np.column_stack(to_local.transform(xy[:, 0], xy[:, 1]))))
-        parts = [g for g in getattr(local, "geoms", [local])
-                 if isinstance(g, Polygon) and g.area > 0.01]
+        local = shapely.make_valid(
+            shapely.transform(
+                geometry, lambda xy: np.column_stack(to_local.transform(xy[:, 0], xy[:, 1]))
+            )
+        )
+        parts = [
+            g for g in getattr(local, "geoms", [local]) if isinstance(g, Polygon) and g.area > 0.01
+        ]
         if not parts:
             continue
         footprint = parts[0] if len(parts) == 1 else MultiPolygon(parts)
         if not shapely.is_valid(footprint):
             footprint = footprint.buffer(0)
         height = feature["properties"].get("measuredHeight")
-        height_m = float(height) if height not in (None, "") and float(height) > 0 else (
-            DEFAULT_HEIGHT_M)
+        height_m = (
+            float(height) if height not in (None, "") and float(height) > 0 else (DEFAULT_HEIGHT_M)
+        )
         buildings.append(Building(footprint, height_m, str(i)))
     return buildings
 
@@ -78,8 +84,7 @@ def fixed_job(buildings: list[Building]) -> DeliveryJob:
     points: list[tuple[float, float]] = []
     while len(points) < 11:
         x, y = rng.uniform(-JOB_HALF_SIDE_M, JOB_HALF_SIDE_M, size=2)
-        if len(tree.query(shapely.Point(x, y), predicate="dwithin",
-                          distance=STOP_CLEARANCE_M)):
+        if len(tree.query(shapely.Point(x, y), predicate="dwithin", distance=STOP_CLEARANCE_M)):
             continue
         if any(math.dist((x, y), p) < 100.0 for p in points):
             continue
@@ -89,8 +94,9 @@ def fixed_job(buildings: list[Building]) -> DeliveryJob:
     return DeliveryJob(points[0][0], points[0][1], customers, stations)
 
 
-def _energy(job: DeliveryJob, index: ObstacleIndex, vehicle: Vehicle,
-            params: PlanningParams) -> tuple[float, int, float]:
+def _energy(
+    job: DeliveryJob, index: ObstacleIndex, vehicle: Vehicle, params: PlanningParams
+) -> tuple[float, int, float]:
     began = time.perf_counter()
     plan = plan_deliveries(job, index, vehicle, params, RoutingOptions(time_budget_s=120.0))
     return plan.total_energy_wh, len(plan.unserved), time.perf_counter() - began
@@ -102,22 +108,30 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=OUT)
     args = parser.parse_args(argv)
     buildings = load_marunouchi()
-    window = shapely.box(-JOB_HALF_SIDE_M - WINDOW_PAD_M, -JOB_HALF_SIDE_M - WINDOW_PAD_M,
-                         JOB_HALF_SIDE_M + WINDOW_PAD_M, JOB_HALF_SIDE_M + WINDOW_PAD_M)
+    window = shapely.box(
+        -JOB_HALF_SIDE_M - WINDOW_PAD_M,
+        -JOB_HALF_SIDE_M - WINDOW_PAD_M,
+        JOB_HALF_SIDE_M + WINDOW_PAD_M,
+        JOB_HALF_SIDE_M + WINDOW_PAD_M,
+    )
     buildings = [b for b in buildings if b.footprint.intersects(window)]
     job = fixed_job(buildings)
     index = ObstacleIndex(buildings)
     vehicle = Vehicle(min_turn_radius_m=1.0, min_vertical_radius_m=1.0)
-    base = PlanningParams(cruise_altitude_m=80.0, max_altitude_m=200.0, safety_distance_m=5.0,
-                          time_budget_s=10.0)
+    base = PlanningParams(
+        cruise_altitude_m=80.0, max_altitude_m=200.0, safety_distance_m=5.0, time_budget_s=10.0
+    )
     safeties = [1.0, 8.0, 15.0] if args.quick else [float(r) for r in range(1, 16)]
     cruises = [50.0, 120.0, 190.0] if args.quick else [float(h) for h in range(50, 200, 10)]
     rows: list[tuple[str, float, bool, float, int, float]] = []
     print(f"{len(buildings)} buildings; depot ({job.depot_x_m:.0f}, {job.depot_y_m:.0f})")
-    for table, values, field in (("table5_safety_m", safeties, "safety_distance_m"),
-                                 ("table6_cruise_m", cruises, "cruise_altitude_m")):
-        print(f"\n{table:16} {'no fly-over Wh':>15} {'3DE-PP Wh':>12} {'unserved':>9} "
-              f"{'time s':>7}")
+    for table, values, field in (
+        ("table5_safety_m", safeties, "safety_distance_m"),
+        ("table6_cruise_m", cruises, "cruise_altitude_m"),
+    ):
+        print(
+            f"\n{table:16} {'no fly-over Wh':>15} {'3DE-PP Wh':>12} {'unserved':>9} {'time s':>7}"
+        )
         for value in values:
             results = []
             for fly_over in (False, True):
@@ -125,9 +139,11 @@ def main(argv: list[str] | None = None) -> int:
                 energy, unserved, elapsed = _energy(job, index, vehicle, params)
                 rows.append((table, value, fly_over, energy, unserved, elapsed))
                 results.append((energy, unserved, elapsed))
-            print(f"{value:16g} {results[0][0]:15.3f} {results[1][0]:12.3f} "
-                  f"{results[0][1]:>4}/{results[1][1]:<4} {results[0][2] + results[1][2]:7.1f}",
-                  flush=True)
+            print(
+                f"{value:16g} {results[0][0]:15.3f} {results[1][0]:12.3f} "
+                f"{results[0][1]:>4}/{results[1][1]:<4} {results[0][2] + results[1][2]:7.1f}",
+                flush=True,
+            )
     args.out.mkdir(parents=True, exist_ok=True)
     with (args.out / "sensitivity.csv").open("w", newline="") as handle:
         writer = csv.writer(handle)
@@ -139,8 +155,10 @@ def main(argv: list[str] | None = None) -> int:
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(1, 2, figsize=(11, 4))
-    for ax, table, xlabel in ((axes[0], "table5_safety_m", "safety distance (m)"),
-                              (axes[1], "table6_cruise_m", "cruise altitude (m)")):
+    for ax, table, xlabel in (
+        (axes[0], "table5_safety_m", "safety distance (m)"),
+        (axes[1], "table6_cruise_m", "cruise altitude (m)"),
+    ):
         for fly_over, name in ((False, "without fly-over"), (True, "with fly-over")):
             pts = [(r[1], r[3]) for r in rows if r[0] == table and r[2] is fly_over]
             ax.plot(*zip(*pts, strict=True), marker="o", label=name)

@@ -26,8 +26,9 @@ AUTH = {"Authorization": f"Bearer {ADMIN_KEY}"}
 
 
 @contextmanager
-def serve(environment: dict[str, str], *, log_path: Path | None = None,
-          timeout_s: float = 60.0) -> Iterator[str]:
+def serve(
+    environment: dict[str, str], *, log_path: Path | None = None, timeout_s: float = 60.0
+) -> Iterator[str]:
     """Run uvicorn with `environment` until the block ends and yield its base URL. The
     server's stderr goes to `log_path` when given."""
     with socket.socket() as probe:
@@ -36,8 +37,19 @@ def serve(environment: dict[str, str], *, log_path: Path | None = None,
     with ExitStack() as stack:
         log = stack.enter_context(log_path.open("wb")) if log_path is not None else None
         process = subprocess.Popen(
-            [sys.executable, "-m", "uvicorn", "app.main:app", "--host", "127.0.0.1",
-             "--port", str(port), "--no-access-log", "--log-level", "warning"],
+            [
+                sys.executable,
+                "-m",
+                "uvicorn",
+                "app.main:app",
+                "--host",
+                "127.0.0.1",
+                "--port",
+                str(port),
+                "--no-access-log",
+                "--log-level",
+                "warning",
+            ],
             cwd=ROOT,
             env={**os.environ, "PLANNER_ADMIN_API_KEY": ADMIN_KEY, **environment},
             stdout=subprocess.DEVNULL if log is not None else None,

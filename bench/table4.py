@@ -41,10 +41,26 @@ from core.obstacles import ObstacleIndex
 from core.scenarios import TABLE3, Scenario, table3_instance
 
 OUT = Path(__file__).resolve().parent / "out"
-CSV_COLUMNS = ("instance", "seed", "algorithm", "budget_s", "energy_wh", "gap_pct", "time_s",
-               "failed", "reason")
-BUDGETS_S = {"ours": 5.0, "paper": 5.0, "tg3d": 5.0, "sas": 20.0, "apf": 10.0,
-             "rrtconnect": 10.0, "reference": 300.0}
+CSV_COLUMNS = (
+    "instance",
+    "seed",
+    "algorithm",
+    "budget_s",
+    "energy_wh",
+    "gap_pct",
+    "time_s",
+    "failed",
+    "reason",
+)
+BUDGETS_S = {
+    "ours": 5.0,
+    "paper": 5.0,
+    "tg3d": 5.0,
+    "sas": 20.0,
+    "apf": 10.0,
+    "rrtconnect": 10.0,
+    "reference": 300.0,
+}
 """Time budgets of the planners that have no budget sweep (the deterministic ones stop far
 earlier; the budget only bounds a pathological case)."""
 RRT_BUDGETS_S = (1.0, 5.0, 30.0)
@@ -69,11 +85,18 @@ class Run:
         return bool(self.reason)
 
 
-def _jobs(seed: int, budgets: dict[str, float], rrt_budgets: tuple[float, ...],
-          every_seed: bool, first_seed: int) -> list[tuple[str, str, float]]:
+def _jobs(
+    seed: int,
+    budgets: dict[str, float],
+    rrt_budgets: tuple[float, ...],
+    every_seed: bool,
+    first_seed: int,
+) -> list[tuple[str, str, float]]:
     """(label, planner, budget) for one instance and seed."""
-    jobs = [(name, name, budgets[name]) for name in
-            ("ours", "paper", "tg3d", "sas", "apf", "rrtconnect")]
+    jobs = [
+        (name, name, budgets[name])
+        for name in ("ours", "paper", "tg3d", "sas", "apf", "rrtconnect")
+    ]
     for budget in rrt_budgets:
         if budget >= FIRST_SEED_ONLY_S and not every_seed and seed != first_seed:
             continue
@@ -84,21 +107,37 @@ def _jobs(seed: int, budgets: dict[str, float], rrt_budgets: tuple[float, ...],
     return jobs
 
 
-def _run(label: str, planner: str, budget: float, scenario: Scenario, seed: int,
-         index: ObstacleIndex, vehicle: Vehicle, params: PlanningParams) -> Run:
+def _run(
+    label: str,
+    planner: str,
+    budget: float,
+    scenario: Scenario,
+    seed: int,
+    index: ObstacleIndex,
+    vehicle: Vehicle,
+    params: PlanningParams,
+) -> Run:
     began = time.perf_counter()
     try:
-        samples = PLANNERS[planner](scenario.start, scenario.goal, index, vehicle, params,
-                                    budget)
+        samples = PLANNERS[planner](scenario.start, scenario.goal, index, vehicle, params, budget)
         error = ""
     except Exception as exc:  # a crashing baseline is a failure, not the end of the table
         samples, error = None, f"raised {type(exc).__name__}: {exc}"
     elapsed = time.perf_counter() - began
     broken = [error] if error else judge(samples, index, vehicle, params)
-    energy = path_energy_wh(samples, vehicle, 0.0) if samples is not None and not broken else (
-        math.nan)
-    return Run(scenario.name, seed, label, budget, energy, elapsed, "; ".join(broken)[:200],
-               samples if not broken else None)
+    energy = (
+        path_energy_wh(samples, vehicle, 0.0) if samples is not None and not broken else (math.nan)
+    )
+    return Run(
+        scenario.name,
+        seed,
+        label,
+        budget,
+        energy,
+        elapsed,
+        "; ".join(broken)[:200],
+        samples if not broken else None,
+    )
 
 
 def _gaps(runs: list[Run]) -> dict[int, float]:
@@ -108,26 +147,34 @@ def _gaps(runs: list[Run]) -> dict[int, float]:
         if not run.failed:
             key = (run.instance, run.seed)
             best[key] = min(best.get(key, math.inf), run.energy_wh)
-    return {id(run): 100.0 * (run.energy_wh / best[(run.instance, run.seed)] - 1.0)
-            for run in runs if not run.failed}
+    return {
+        id(run): 100.0 * (run.energy_wh / best[(run.instance, run.seed)] - 1.0)
+        for run in runs
+        if not run.failed
+    }
 
 
 def _mean(values: list[float]) -> float:
     return statistics.fmean(values) if values else math.nan
 
 
-def _table(runs: list[Run], gaps: dict[int, float], instances: list[str], labels: list[str]
-           ) -> str:
+def _table(runs: list[Run], gaps: dict[int, float], instances: list[str], labels: list[str]) -> str:
     cell: dict[tuple[str, str], list[Run]] = defaultdict(list)
     for run in runs:
         cell[(run.instance, run.algorithm)].append(run)
     width = max(9, *(len(label) for label in labels)) + 1
     lines = []
     for title, value, fmt in (
-        ("Energy (Wh, mean over verified runs)",
-         lambda rs: _mean([r.energy_wh for r in rs if not r.failed]), "{:.2f}"),
-        ("Gap to the best (%, mean over verified runs)",
-         lambda rs: _mean([gaps[id(r)] for r in rs if not r.failed]), "{:.2f}"),
+        (
+            "Energy (Wh, mean over verified runs)",
+            lambda rs: _mean([r.energy_wh for r in rs if not r.failed]),
+            "{:.2f}",
+        ),
+        (
+            "Gap to the best (%, mean over verified runs)",
+            lambda rs: _mean([gaps[id(r)] for r in rs if not r.failed]),
+            "{:.2f}",
+        ),
         ("Time (s, mean)", lambda rs: _mean([r.time_s for r in rs]), "{:.3f}"),
         ("Failures (of runs)", None, ""),
     ):
@@ -150,9 +197,11 @@ def _table(runs: list[Run], gaps: dict[int, float], instances: list[str], labels
     for label in labels:
         rs = [r for r in runs if r.algorithm == label]
         g = [gaps[id(r)] for r in rs if not r.failed]
-        lines.append(f"  {label:14} gap {_mean(g):7.2f} %   max {max(g, default=math.nan):7.2f} %"
-                     f"   failures {sum(r.failed for r in rs)}/{len(rs)}"
-                     f"   time median {statistics.median([r.time_s for r in rs]):.3f} s")
+        lines.append(
+            f"  {label:14} gap {_mean(g):7.2f} %   max {max(g, default=math.nan):7.2f} %"
+            f"   failures {sum(r.failed for r in rs)}/{len(rs)}"
+            f"   time median {statistics.median([r.time_s for r in rs]):.3f} s"
+        )
     return "\n".join(lines)
 
 
@@ -175,10 +224,12 @@ def _rrt_ratio(runs: list[Run]) -> str:
         wins += better
         rrt = "fail" if r.failed else f"{r.energy_wh:.2f}"
         mine = "fail" if o.failed else f"{o.energy_wh:.2f}"
-        lines.append(f"  {r.instance:4} seed {r.seed}: ratio {r.time_s / o.time_s:9.0f}  "
-                     f"(ours {o.time_s * 1e3:.1f} ms = {100 * o.time_s / r.time_s:.3f} % of "
-                     f"its time)  energy ours {mine} vs RRT* {rrt}  "
-                     f"{'ours lower' if better else 'RRT* lower or equal'}")
+        lines.append(
+            f"  {r.instance:4} seed {r.seed}: ratio {r.time_s / o.time_s:9.0f}  "
+            f"(ours {o.time_s * 1e3:.1f} ms = {100 * o.time_s / r.time_s:.3f} % of "
+            f"its time)  energy ours {mine} vs RRT* {rrt}  "
+            f"{'ours lower' if better else 'RRT* lower or equal'}"
+        )
     lines.append(f"  ours lower on {wins}/{total}")
     return "\n".join(lines)
 
@@ -189,14 +240,28 @@ def _write_csv(path: Path, runs: list[Run], gaps: dict[int, float]) -> None:
         writer.writerow(CSV_COLUMNS)
         for r in runs:
             gap = gaps.get(id(r), math.nan)
-            writer.writerow([r.instance, r.seed, r.algorithm, f"{r.budget_s:g}",
-                             "" if r.failed else f"{r.energy_wh:.4f}",
-                             "" if r.failed else f"{gap:.4f}", f"{r.time_s:.5f}",
-                             int(r.failed), r.reason])
+            writer.writerow(
+                [
+                    r.instance,
+                    r.seed,
+                    r.algorithm,
+                    f"{r.budget_s:g}",
+                    "" if r.failed else f"{r.energy_wh:.4f}",
+                    "" if r.failed else f"{gap:.4f}",
+                    f"{r.time_s:.5f}",
+                    int(r.failed),
+                    r.reason,
+                ]
+            )
 
 
-def _plots(out: Path, runs: list[Run], instances: list[str], labels: list[str],
-           scenarios: dict[str, Scenario]) -> None:
+def _plots(
+    out: Path,
+    runs: list[Run],
+    instances: list[str],
+    labels: list[str],
+    scenarios: dict[str, Scenario],
+) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -234,11 +299,18 @@ def _plots(out: Path, runs: list[Run], instances: list[str], labels: list[str],
             for poly in getattr(b.footprint, "geoms", [b.footprint]):
                 polygons.append(np.asarray(poly.exterior.coords))
                 heights.append(b.height_m)
-        collection = PolyCollection(polygons, array=np.asarray(heights), cmap="Greys",
-                                    edgecolors="k", linewidths=0.3)
+        collection = PolyCollection(
+            polygons, array=np.asarray(heights), cmap="Greys", edgecolors="k", linewidths=0.3
+        )
         ax.add_collection(collection)
-        run = next((r for r in runs if r.instance == name and r.algorithm == "ours"
-                    and r.samples is not None), None)
+        run = next(
+            (
+                r
+                for r in runs
+                if r.instance == name and r.algorithm == "ours" and r.samples is not None
+            ),
+            None,
+        )
         if run is not None and run.samples is not None:
             s = run.samples
             points = ax.scatter(s[:, 0], s[:, 1], c=s[:, 2], s=1, cmap="viridis")
@@ -265,8 +337,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seeds", type=int, default=3)
     parser.add_argument("--instances", nargs="*", default=list(TABLE3))
     parser.add_argument("--all", action="store_true", help="every RRT* budget on every seed")
-    parser.add_argument("--quick", action="store_true", help="smoke run: E1, seed 0, tiny "
-                        "budgets (override with --instances / --rrt-budgets)")
+    parser.add_argument(
+        "--quick",
+        action="store_true",
+        help="smoke run: E1, seed 0, tiny budgets (override with --instances / --rrt-budgets)",
+    )
     parser.add_argument("--rrt-budgets", type=float, nargs="*", default=None)
     parser.add_argument("--reference-budget", type=float, default=None)
     parser.add_argument("--out", type=Path, default=OUT)
@@ -290,14 +365,21 @@ def main(argv: list[str] | None = None) -> int:
     params = PlanningParams(cruise_altitude_m=60.0, max_altitude_m=90.0, safety_distance_m=5.0)
     args.out.mkdir(parents=True, exist_ok=True)
 
-    plan = [(name, seed, job) for name in instances for seed in seeds
-            for job in _jobs(seed, budgets, rrt_budgets, args.all, seeds[0])]
+    plan = [
+        (name, seed, job)
+        for name in instances
+        for seed in seeds
+        for job in _jobs(seed, budgets, rrt_budgets, args.all, seeds[0])
+    ]
     runs: list[Run] = []
     scenarios: dict[str, Scenario] = {}
     indexes: dict[tuple[str, int], ObstacleIndex] = {}
-    with tqdm(total=sum(_weight(job[1], job[2]) for _, _, job in plan), unit="s", desc="table4",
-              bar_format="{l_bar}{bar}| {n:.0f}/{total:.0f} est. s [{elapsed}<{remaining}]"
-              "{postfix}") as bar:
+    with tqdm(
+        total=sum(_weight(job[1], job[2]) for _, _, job in plan),
+        unit="s",
+        desc="table4",
+        bar_format="{l_bar}{bar}| {n:.0f}/{total:.0f} est. s [{elapsed}<{remaining}]{postfix}",
+    ) as bar:
         for name, seed, (label, planner, budget) in plan:
             key = (name, seed)
             if key not in indexes:
@@ -311,8 +393,7 @@ def main(argv: list[str] | None = None) -> int:
                 indexes[key] = index
             scenario = scenarios.get(name) if seed == seeds[0] else table3_instance(name, seed)
             assert scenario is not None
-            runs.append(_run(label, planner, budget, scenario, seed, indexes[key], vehicle,
-                             params))
+            runs.append(_run(label, planner, budget, scenario, seed, indexes[key], vehicle, params))
             bar.set_postfix_str(f"{name} s{seed} {label}")
             bar.update(_weight(planner, budget))
     gaps = _gaps(runs)
@@ -322,8 +403,14 @@ def main(argv: list[str] | None = None) -> int:
     _write_csv(args.out / "table4.csv", runs, gaps)
     if not args.no_plots:
         _plots(args.out, runs, instances, labels, scenarios)
-    print(f"\nwrote {args.out / 'table4.csv'}" + ("" if args.no_plots else
-          f", {args.out / 'fig9_energy_time.png'}, {args.out / 'fig10_paths.png'}"))
+    print(
+        f"\nwrote {args.out / 'table4.csv'}"
+        + (
+            ""
+            if args.no_plots
+            else f", {args.out / 'fig9_energy_time.png'}, {args.out / 'fig10_paths.png'}"
+        )
+    )
     return 0
 
 

@@ -44,25 +44,39 @@ def load_buildings(path: Path) -> list[Building]:
     geoms = [shape(f["geometry"]) for f in features]
     lon, lat = shapely.centroid(shapely.union_all(shapely.envelope(geoms))).coords[0]
     to_local = pyproj.Transformer.from_crs(
-        "EPSG:4326", f"+proj=tmerc +lat_0={lat} +lon_0={lon} +units=m", always_xy=True)
+        "EPSG:4326", f"+proj=tmerc +lat_0={lat} +lon_0={lon} +units=m", always_xy=True
+    )
     buildings = []
     for feature, geom in zip(features, geoms, strict=True):
         height = feature["properties"].get("measuredHeight")
         if not height or height <= 0:
             continue
-        local = shapely.make_valid(shapely.transform(
-            geom, lambda xy: np.column_stack(to_local.transform(xy[:, 0], xy[:, 1]))))
+        local = shapely.make_valid(
+            shapely.transform(
+                geom, lambda xy: np.column_stack(to_local.transform(xy[:, 0], xy[:, 1]))
+            )
+        )
         polygons = [g for g in getattr(local, "geoms", [local]) if g.geom_type == "Polygon"]
         if polygons:
             footprint = polygons[0] if len(polygons) == 1 else shapely.MultiPolygon(polygons)
             if shapely.is_valid(footprint) and not footprint.is_empty:
-                buildings.append(Building(footprint, float(height),
-                                          feature["properties"].get("plateau_building_id", "")))
+                buildings.append(
+                    Building(
+                        footprint,
+                        float(height),
+                        feature["properties"].get("plateau_building_id", ""),
+                    )
+                )
     return buildings
 
 
-def street_points(buildings: list[Building], count: int, clearance_m: float, radius_m: float,
-                  rng: np.random.Generator) -> list[tuple[float, float]]:
+def street_points(
+    buildings: list[Building],
+    count: int,
+    clearance_m: float,
+    radius_m: float,
+    rng: np.random.Generator,
+) -> list[tuple[float, float]]:
     """Random points farther than `clearance_m` from every footprint."""
     tree = shapely.STRtree([b.footprint for b in buildings])
     points: list[tuple[float, float]] = []
@@ -73,14 +87,20 @@ def street_points(buildings: list[Building], count: int, clearance_m: float, rad
     return points
 
 
-def pick_depot(points: list[tuple[float, float]], index: ObstacleIndex, vehicle: Vehicle,
-               params: PlanningParams) -> int:
+def pick_depot(
+    points: list[tuple[float, float]],
+    index: ObstacleIndex,
+    vehicle: Vehicle,
+    params: PlanningParams,
+) -> int:
     """The first point with legs to at least two of the next three: a random street point
     can sit in a courtyard no leg gets out of, which would leave every customer unserved."""
     for k, (x, y) in enumerate(points):
         others = [points[(k + i) % len(points)] for i in (1, 2, 3)]
-        flown = sum(isinstance(plan_leg((x, y, 0.0), (ox, oy, 0.0), index, vehicle, params),
-                               LegResult) for ox, oy in others)
+        flown = sum(
+            isinstance(plan_leg((x, y, 0.0), (ox, oy, 0.0), index, vehicle, params), LegResult)
+            for ox, oy in others
+        )
         if flown >= 2:
             return k
     raise SystemExit("no point to fly from: every candidate depot is boxed in")
@@ -94,10 +114,18 @@ def main() -> None:
     parser.add_argument("--budget", type=float, default=5.0, help="time budget (s)")
     parser.add_argument("--method", default="hybrid")
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--radius", type=float, default=600.0,
-                        help="points within this many metres of the centre, each way")
-    parser.add_argument("--ceiling", type=float, default=150.0,
-                        help="max altitude (m); the paper's real case uses 150")
+    parser.add_argument(
+        "--radius",
+        type=float,
+        default=600.0,
+        help="points within this many metres of the centre, each way",
+    )
+    parser.add_argument(
+        "--ceiling",
+        type=float,
+        default=150.0,
+        help="max altitude (m); the paper's real case uses 150",
+    )
     parser.add_argument("--leg-budget", type=float, default=1.0, help="per leg (s)")
     args = parser.parse_args()
     if not CITY.exists():
@@ -111,16 +139,25 @@ def main() -> None:
     _ = index.prisms
     t_index = time.monotonic() - t0
     rng = np.random.default_rng(args.seed)
-    points = street_points(buildings, 1 + args.customers + args.stations,
-                           params.safety_distance_m + 2.0, args.radius, rng)
+    points = street_points(
+        buildings,
+        1 + args.customers + args.stations,
+        params.safety_distance_m + 2.0,
+        args.radius,
+        rng,
+    )
     depot = pick_depot(points, index, vehicle, params)
     points.insert(0, points.pop(depot))
     job = DeliveryJob(
-        depot_x_m=points[0][0], depot_y_m=points[0][1],
-        customers=tuple(Customer(f"c{i}", *points[1 + i], float(rng.uniform(0.2, 2.5)))
-                        for i in range(args.customers)),
-        stations=tuple(ChargingStation(f"s{i}", *points[1 + args.customers + i])
-                       for i in range(args.stations)),
+        depot_x_m=points[0][0],
+        depot_y_m=points[0][1],
+        customers=tuple(
+            Customer(f"c{i}", *points[1 + i], float(rng.uniform(0.2, 2.5)))
+            for i in range(args.customers)
+        ),
+        stations=tuple(
+            ChargingStation(f"s{i}", *points[1 + args.customers + i]) for i in range(args.stations)
+        ),
     )
     options = RoutingOptions(method=args.method, time_budget_s=args.budget, seed=args.seed)
     calls: list[tuple[float, bool]] = []
@@ -148,15 +185,21 @@ def main() -> None:
                 used = 0.0
     legs = sum(len(t.legs) for t in plan.trips)
     print(f"buildings {len(buildings)}, index {t_index:.1f} s (once per city)")
-    print(f"plan {t_plan:.2f} s: {len(plan.trips)} trips, {legs} legs, "
-          f"{plan.charging_stops} charging stops, {len(plan.unserved)} unserved "
-          f"{sorted({u.reason for u in plan.unserved})}")
+    print(
+        f"plan {t_plan:.2f} s: {len(plan.trips)} trips, {legs} legs, "
+        f"{plan.charging_stops} charging stops, {len(plan.unserved)} unserved "
+        f"{sorted({u.reason for u in plan.unserved})}"
+    )
     failed = [t for t, ok in calls if not ok]
-    print(f"leg planner: {len(calls)} calls, {sum(t for t, _ in calls):.2f} s, of which "
-          f"{len(failed)} failures taking {sum(failed):.2f} s")
-    print(f"energy {plan.total_energy_wh:.1f} Wh, distance {plan.total_distance_m:.0f} m, "
-          f"duration {plan.total_duration_s:.0f} s; max energy since charge {worst:.1f} Wh "
-          f"of {vehicle.battery_wh:g} -> {'OK' if worst <= vehicle.battery_wh + 1e-6 else 'BAD'}")
+    print(
+        f"leg planner: {len(calls)} calls, {sum(t for t, _ in calls):.2f} s, of which "
+        f"{len(failed)} failures taking {sum(failed):.2f} s"
+    )
+    print(
+        f"energy {plan.total_energy_wh:.1f} Wh, distance {plan.total_distance_m:.0f} m, "
+        f"duration {plan.total_duration_s:.0f} s; max energy since charge {worst:.1f} Wh "
+        f"of {vehicle.battery_wh:g} -> {'OK' if worst <= vehicle.battery_wh + 1e-6 else 'BAD'}"
+    )
 
 
 if __name__ == "__main__":

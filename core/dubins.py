@@ -106,8 +106,19 @@ def _mod2pi(angle: float) -> float:
 # of a pose is at its left, p + r (-sin h, cos h); the right one at p + r (sin h, -cos h).
 
 
-def _lsl(x0: float, y0: float, s0: float, c0: float, h0: float,
-         x1: float, y1: float, s1: float, c1: float, h1: float, r: float) -> tuple[float, _Segs]:
+def _lsl(
+    x0: float,
+    y0: float,
+    s0: float,
+    c0: float,
+    h0: float,
+    x1: float,
+    y1: float,
+    s1: float,
+    c1: float,
+    h1: float,
+    r: float,
+) -> tuple[float, _Segs]:
     vx = (x1 - r * s1) - (x0 - r * s0)
     vy = (y1 + r * c1) - (y0 + r * c0)
     d = math.hypot(vx, vy)
@@ -117,8 +128,19 @@ def _lsl(x0: float, y0: float, s0: float, c0: float, h0: float,
     return r * (t + q) + d, (t, d, q)
 
 
-def _rsr(x0: float, y0: float, s0: float, c0: float, h0: float,
-         x1: float, y1: float, s1: float, c1: float, h1: float, r: float) -> tuple[float, _Segs]:
+def _rsr(
+    x0: float,
+    y0: float,
+    s0: float,
+    c0: float,
+    h0: float,
+    x1: float,
+    y1: float,
+    s1: float,
+    c1: float,
+    h1: float,
+    r: float,
+) -> tuple[float, _Segs]:
     vx = (x1 + r * s1) - (x0 + r * s0)
     vy = (y1 - r * c1) - (y0 - r * c0)
     d = math.hypot(vx, vy)
@@ -128,9 +150,19 @@ def _rsr(x0: float, y0: float, s0: float, c0: float, h0: float,
     return r * (t + q) + d, (t, d, q)
 
 
-def _lsr(x0: float, y0: float, s0: float, c0: float, h0: float,
-         x1: float, y1: float, s1: float, c1: float, h1: float,
-         r: float) -> tuple[float, _Segs] | None:
+def _lsr(
+    x0: float,
+    y0: float,
+    s0: float,
+    c0: float,
+    h0: float,
+    x1: float,
+    y1: float,
+    s1: float,
+    c1: float,
+    h1: float,
+    r: float,
+) -> tuple[float, _Segs] | None:
     # Left circle of the start to the right circle of the goal by an inner tangent: in the frame
     # of the straight's heading phi the centre offset is (l, -2r).
     vx = (x1 + r * s1) - (x0 - r * s0)
@@ -147,9 +179,19 @@ def _lsr(x0: float, y0: float, s0: float, c0: float, h0: float,
     return r * (t + q) + ls, (t, ls, q)
 
 
-def _rsl(x0: float, y0: float, s0: float, c0: float, h0: float,
-         x1: float, y1: float, s1: float, c1: float, h1: float,
-         r: float) -> tuple[float, _Segs] | None:
+def _rsl(
+    x0: float,
+    y0: float,
+    s0: float,
+    c0: float,
+    h0: float,
+    x1: float,
+    y1: float,
+    s1: float,
+    c1: float,
+    h1: float,
+    r: float,
+) -> tuple[float, _Segs] | None:
     vx = (x1 - r * s1) - (x0 + r * s0)
     vy = (y1 + r * c1) - (y0 - r * c0)
     l2 = vx * vx + vy * vy - 4.0 * r * r
@@ -164,8 +206,9 @@ def _rsl(x0: float, y0: float, s0: float, c0: float, h0: float,
     return r * (t + q) + ls, (t, ls, q)
 
 
-def _ccc(ax: float, ay: float, bx: float, by: float, h0: float, h1: float, r: float,
-         first: int) -> tuple[float, _Segs] | None:
+def _ccc(
+    ax: float, ay: float, bx: float, by: float, h0: float, h1: float, r: float, first: int
+) -> tuple[float, _Segs] | None:
     """Both CCC paths between end circles centred at a and b turning `first` (+1 L, -1 R); the
     middle circle touches both, on either side of the centre line. The shorter one is returned
     (the classical formula keeps only the one whose middle arc exceeds pi; taking the minimum is
@@ -206,8 +249,9 @@ def _ccc(ax: float, ay: float, bx: float, by: float, h0: float, h1: float, r: fl
     return best
 
 
-def _word(word: str, x0: float, y0: float, h0: float, x1: float, y1: float, h1: float,
-          r: float) -> tuple[float, _Segs] | None:
+def _word(
+    word: str, x0: float, y0: float, h0: float, x1: float, y1: float, h1: float, r: float
+) -> tuple[float, _Segs] | None:
     s0, c0, s1, c1 = math.sin(h0), math.cos(h0), math.sin(h1), math.cos(h1)
     if word == "LSL":
         return _lsl(x0, y0, s0, c0, h0, x1, y1, s1, c1, h1, r)
@@ -224,8 +268,9 @@ def _word(word: str, x0: float, y0: float, h0: float, x1: float, y1: float, h1: 
     raise ValueError(f"unknown Dubins word {word!r}")
 
 
-def _shortest(x0: float, y0: float, h0: float, x1: float, y1: float, h1: float,
-              r: float) -> tuple[float, str, _Segs]:
+def _shortest(
+    x0: float, y0: float, h0: float, x1: float, y1: float, h1: float, r: float
+) -> tuple[float, str, _Segs]:
     """Shortest of the six words, pruning by cheap lower bounds: a CSC word is at least as long
     as its straight, and CCC words exist only when the end circles are closer than 4r."""
     s0, c0, s1, c1 = math.sin(h0), math.cos(h0), math.sin(h1), math.cos(h1)
@@ -260,8 +305,9 @@ def _segments_m(word: str, segs: _Segs, r: float) -> tuple[float, float, float]:
     return (t * r, middle, q * r)
 
 
-def dubins_word_length(word: Word, start: tuple[float, float, float],
-                       goal: tuple[float, float, float], radius_m: float) -> float | None:
+def dubins_word_length(
+    word: Word, start: tuple[float, float, float], goal: tuple[float, float, float], radius_m: float
+) -> float | None:
     """Length (m) of the planar Dubins path of the given word from `start` to `goal`, each
     (x, y, heading_rad), with turning radius `radius_m`; None when the word cannot connect them
     (LSR/RSL with overlapping circles, CCC with end circles more than 4r apart)."""
@@ -269,27 +315,30 @@ def dubins_word_length(word: Word, start: tuple[float, float, float],
     return None if res is None else res[0]
 
 
-def dubins_word_segments(word: Word, start: tuple[float, float, float],
-                         goal: tuple[float, float, float],
-                         radius_m: float) -> tuple[float, float, float] | None:
+def dubins_word_segments(
+    word: Word, start: tuple[float, float, float], goal: tuple[float, float, float], radius_m: float
+) -> tuple[float, float, float] | None:
     """Arc lengths (m) of the three segments of the given word, or None when it does not exist."""
     res = _word(word, start[0], start[1], start[2], goal[0], goal[1], goal[2], radius_m)
     return None if res is None else _segments_m(word, res[1], radius_m)
 
 
-def dubins_shortest(start: tuple[float, float, float], goal: tuple[float, float, float],
-                    radius_m: float) -> tuple[float, Word, tuple[float, float, float]]:
+def dubins_shortest(
+    start: tuple[float, float, float], goal: tuple[float, float, float], radius_m: float
+) -> tuple[float, Word, tuple[float, float, float]]:
     """Shortest planar Dubins path: (length m, word, three segment lengths m)."""
-    length, word, segs = _shortest(start[0], start[1], start[2], goal[0], goal[1], goal[2],
-                                   radius_m)
+    length, word, segs = _shortest(
+        start[0], start[1], start[2], goal[0], goal[1], goal[2], radius_m
+    )
     return length, word, _segments_m(word, segs, radius_m)  # type: ignore[return-value]
 
 
 # --- vertical profile ---------------------------------------------------------------------------
 
 
-def _vertical(length_h: float, z0: float, g0: float, z1: float, g1: float, rv: float,
-              lo: float, hi: float) -> tuple[float, str, _Segs] | None:
+def _vertical(
+    length_h: float, z0: float, g0: float, z1: float, g1: float, rv: float, lo: float, hi: float
+) -> tuple[float, str, _Segs] | None:
     """Shortest admissible CSC profile in the (s, z) plane from (0, z0, g0) to (length_h, z1, g1).
 
     Admissible: the first arc reaches the straight's pitch without wrapping, that pitch is in
@@ -327,8 +376,7 @@ def _arc_ds_dz(ga: float, gb: float, rv: float) -> tuple[float, float]:
     return rv * (math.sin(ga) - math.sin(gb)), rv * (math.cos(gb) - math.cos(ga))
 
 
-def _min_vertical_length(dz: float, g0: float, g1: float, rv: float, lo: float,
-                         hi: float) -> float:
+def _min_vertical_length(dz: float, g0: float, g1: float, rv: float, lo: float, hi: float) -> float:
     """Least horizontal length L* at which the profile exists: arc to the pitch limit on the side
     the climb needs, straight at the limit, arc to g1. math.inf when that limit is zero."""
     ds_a, dz_a = _arc_ds_dz(g0, 0.0, rv)
@@ -342,14 +390,28 @@ def _min_vertical_length(dz: float, g0: float, g1: float, rv: float, lo: float,
     return ds_a + ds_b + max(straight, 0.0) * math.cos(limit)
 
 
-def vertical_dubins_length(horizontal_length_m: float, dz_m: float, pitch0_rad: float,
-                           pitch1_rad: float, vertical_radius_m: float, max_climb_rad: float,
-                           max_descent_rad: float) -> float:
+def vertical_dubins_length(
+    horizontal_length_m: float,
+    dz_m: float,
+    pitch0_rad: float,
+    pitch1_rad: float,
+    vertical_radius_m: float,
+    max_climb_rad: float,
+    max_descent_rad: float,
+) -> float:
     """3D arc length of the vertical profile over a horizontal path of the given length (math.inf
     when no admissible profile exists). Exposed so tests can rebuild other decompositions, such as
     OMPL's coupled radii, from the same parts."""
-    res = _vertical(horizontal_length_m, 0.0, pitch0_rad, dz_m, pitch1_rad, vertical_radius_m,
-                    -max_descent_rad, max_climb_rad)
+    res = _vertical(
+        horizontal_length_m,
+        0.0,
+        pitch0_rad,
+        dz_m,
+        pitch1_rad,
+        vertical_radius_m,
+        -max_descent_rad,
+        max_climb_rad,
+    )
     return math.inf if res is None else res[0]
 
 
@@ -369,9 +431,18 @@ class _Solution:
     v_segs: _Segs
 
 
-def _grow_radius(x0: float, y0: float, h0: float, x1: float, y1: float, h1: float,
-                 rh: float, length0: float, turn0: float,
-                 target: float) -> tuple[float, float, str, _Segs] | None:
+def _grow_radius(
+    x0: float,
+    y0: float,
+    h0: float,
+    x1: float,
+    y1: float,
+    h1: float,
+    rh: float,
+    length0: float,
+    turn0: float,
+    target: float,
+) -> tuple[float, float, str, _Segs] | None:
     """Smallest radius whose shortest horizontal path is at least `target` long (Vana's
     high-altitude radius increase; the shortest length does not decrease with the radius).
 
@@ -420,8 +491,9 @@ def _grow_radius(x0: float, y0: float, h0: float, x1: float, y1: float, h1: floa
     return best
 
 
-def _solve(start: Configuration, goal: Configuration, rh: float, rv: float, climb: float,
-           descent: float) -> _Solution | None:
+def _solve(
+    start: Configuration, goal: Configuration, rh: float, rv: float, climb: float, descent: float
+) -> _Solution | None:
     if not (rh > 0.0 and rv > 0.0 and math.isfinite(rh) and math.isfinite(rv)):
         raise ValueError("turning radii must be finite and > 0")
     if not (0.0 <= climb < math.pi / 2 and 0.0 <= descent < math.pi / 2):
@@ -471,8 +543,9 @@ def _solve(start: Configuration, goal: Configuration, rh: float, rv: float, clim
 _Piece = tuple[int, float, float]  # (turn +1/0/-1, length m, radius m)
 
 
-def _eval_planar(x0: float, y0: float, h0: float, pieces: list[_Piece],
-                 u: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+def _eval_planar(
+    x0: float, y0: float, h0: float, pieces: list[_Piece], u: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Positions and headings at arc lengths `u` along a chain of arcs and straights."""
     starts = []
     x, y, h, acc = x0, y0, h0, 0.0
@@ -539,12 +612,15 @@ class DubinsPath3D:
         hpieces: list[_Piece] = []
         if self.loops:
             first_turn = _TURNS[self.horizontal_word][0]
-            hpieces.append((first_turn, _TWO_PI * self.loops * self.loop_radius_m,
-                            self.loop_radius_m))
-        hpieces += _pieces(self.horizontal_word, self.horizontal_segments_m,
-                           self.horizontal_radius_m)
-        x, y, heading = _eval_planar(s0.x, s0.y, s0.heading_rad, hpieces,
-                                     np.clip(s, 0.0, self.horizontal_length_m))
+            hpieces.append(
+                (first_turn, _TWO_PI * self.loops * self.loop_radius_m, self.loop_radius_m)
+            )
+        hpieces += _pieces(
+            self.horizontal_word, self.horizontal_segments_m, self.horizontal_radius_m
+        )
+        x, y, heading = _eval_planar(
+            s0.x, s0.y, s0.heading_rad, hpieces, np.clip(s, 0.0, self.horizontal_length_m)
+        )
         out = np.empty((n, 5), dtype=np.float64)
         out[:, 0], out[:, 1], out[:, 2] = x, y, z
         out[:, 3] = (heading + math.pi) % _TWO_PI - math.pi
@@ -558,9 +634,14 @@ class DubinsPath3D:
         return self.sample_states(step_m)[:, :3].copy()
 
 
-def dubins_path_3d(start: Configuration, goal: Configuration, horizontal_radius_m: float,
-                   vertical_radius_m: float, max_climb_rad: float,
-                   max_descent_rad: float) -> DubinsPath3D | None:
+def dubins_path_3d(
+    start: Configuration,
+    goal: Configuration,
+    horizontal_radius_m: float,
+    vertical_radius_m: float,
+    max_climb_rad: float,
+    max_descent_rad: float,
+) -> DubinsPath3D | None:
     """Shortest path of Vana's decomposition from `start` to `goal` (see the module docstring for
     the constraints it guarantees).
 
@@ -568,8 +649,9 @@ def dubins_path_3d(start: Configuration, goal: Configuration, horizontal_radius_
     [-max_descent_rad, max_climb_rad], or the altitude change needs a pitch limit that is zero.
     Raises ValueError for non-positive radii or pitch limits outside [0, pi/2).
     """
-    sol = _solve(start, goal, horizontal_radius_m, vertical_radius_m, max_climb_rad,
-                 max_descent_rad)
+    sol = _solve(
+        start, goal, horizontal_radius_m, vertical_radius_m, max_climb_rad, max_descent_rad
+    )
     if sol is None:
         return None
     rv = vertical_radius_m
@@ -589,18 +671,28 @@ def dubins_path_3d(start: Configuration, goal: Configuration, horizontal_radius_
     )
 
 
-def dubins_length_3d(start: Configuration, goal: Configuration, horizontal_radius_m: float,
-                     vertical_radius_m: float, max_climb_rad: float,
-                     max_descent_rad: float) -> float:
+def dubins_length_3d(
+    start: Configuration,
+    goal: Configuration,
+    horizontal_radius_m: float,
+    vertical_radius_m: float,
+    max_climb_rad: float,
+    max_descent_rad: float,
+) -> float:
     """3D length of `dubins_path_3d(...)` (math.inf when it would be None), without building
     the path object."""
-    sol = _solve(start, goal, horizontal_radius_m, vertical_radius_m, max_climb_rad,
-                 max_descent_rad)
+    sol = _solve(
+        start, goal, horizontal_radius_m, vertical_radius_m, max_climb_rad, max_descent_rad
+    )
     return math.inf if sol is None else sol.length
 
 
-def direction_angles(origin: tuple[float, float, float], target: tuple[float, float, float],
-                     max_climb_rad: float, max_descent_rad: float) -> tuple[float, float]:
+def direction_angles(
+    origin: tuple[float, float, float],
+    target: tuple[float, float, float],
+    max_climb_rad: float,
+    max_descent_rad: float,
+) -> tuple[float, float]:
     """Heading and flight-path angle of the direction from `origin` to `target` (seed paper
     eqs. 7-9: psi = atan2(dy, dx), gamma = asin(dz / |V|)), with gamma clamped to
     [-max_descent_rad, max_climb_rad] so the pose is always flyable. A purely vertical (or zero)

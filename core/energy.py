@@ -44,8 +44,7 @@ def energy_rates(vehicle: Vehicle, payload_kg: float) -> EnergyRates:
     return EnergyRates(
         per_metre_wh=weight_n / (vehicle.lift_to_drag * vehicle.efficiency) / JOULES_PER_WH,
         per_metre_up_wh=weight_n / vehicle.efficiency / JOULES_PER_WH,
-        per_metre_down_wh=vehicle.descent_recovery * weight_n * vehicle.efficiency
-        / JOULES_PER_WH,
+        per_metre_down_wh=vehicle.descent_recovery * weight_n * vehicle.efficiency / JOULES_PER_WH,
     )
 
 
@@ -61,8 +60,12 @@ def segment_energy_wh(
     length_m = np.hypot(horizontal_m, climb_m)
     up_m = np.maximum(climb_m, 0.0)
     down_m = np.maximum(-np.asarray(climb_m, dtype=float), 0.0)
-    return (rates.per_metre_wh * length_m + rates.per_metre_up_wh * up_m
-            - rates.per_metre_down_wh * down_m)
+    energy_wh: float | FloatArray = (
+        rates.per_metre_wh * length_m
+        + rates.per_metre_up_wh * up_m
+        - rates.per_metre_down_wh * down_m
+    )
+    return energy_wh
 
 
 def path_energy_wh(samples: FloatArray, vehicle: Vehicle, payload_kg: float) -> float:

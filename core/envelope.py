@@ -76,7 +76,8 @@ _FIRST, _SECOND = np.triu_indices(_SUPPORT_DIRECTIONS, 1)
 _PAIR_DET = _COS[_FIRST] ** 2 * _SIN[_SECOND] ** 2 - _COS[_SECOND] ** 2 * _SIN[_FIRST] ** 2
 _RING_ANGLES = (np.arange(_CHECK_DISC_SIDES) + 0.5) * (2.0 * math.pi / _CHECK_DISC_SIDES)
 _QUARTER_RING = np.column_stack((np.cos(_RING_ANGLES), np.sin(_RING_ANGLES)))[
-    : _CHECK_DISC_SIDES // 4] / math.cos(math.pi / _CHECK_DISC_SIDES)
+    : _CHECK_DISC_SIDES // 4
+] / math.cos(math.pi / _CHECK_DISC_SIDES)
 """The first quadrant's vertices of the regular polygon circumscribing the unit disc, which has
 no vertex on an axis."""
 
@@ -135,7 +136,6 @@ class Envelope:
         return np.asarray(self.quadratic_form(x, y) + rise * rise <= 1.0)
 
 
-
 def fit_envelope(building: Building, safety_distance_m: float) -> Envelope:
     """The envelope of one building: `fit_envelopes` on a batch of one, so a building gets the
     same envelope whether it is fitted alone or with its city."""
@@ -151,7 +151,7 @@ def fit_envelopes(buildings: Sequence[Building], safety_distance_m: float) -> li
         raise ValueError(f"safety_distance_m must be finite and > 0, got {safety_distance_m!r}")
     envelopes: list[Envelope] = []
     for start in range(0, len(buildings), _CHUNK):
-        envelopes.extend(_fit_chunk(buildings[start:start + _CHUNK], r))
+        envelopes.extend(_fit_chunk(buildings[start : start + _CHUNK], r))
     return envelopes
 
 
@@ -173,8 +173,10 @@ def _fit_chunk(buildings: Sequence[Building], r: float) -> list[Envelope]:
     swap = across > along
     major_x = np.where(swap, -axis[:, 1], axis[:, 0])
     major_y = np.where(swap, axis[:, 0], axis[:, 1])
-    angles = [_half_turn(math.atan2(y, x))
-              for x, y in zip(major_x.tolist(), major_y.tolist(), strict=True)]
+    angles = [
+        _half_turn(math.atan2(y, x))
+        for x, y in zip(major_x.tolist(), major_y.tolist(), strict=True)
+    ]
     # The rescale uses the cosines callers will compute (Envelope.quadratic_form), from the
     # angle as stored.
     cos_a = np.array([math.cos(a) for a in angles])
@@ -195,8 +197,14 @@ def _fit_chunk(buildings: Sequence[Building], r: float) -> list[Envelope]:
             safety_distance_m=r,
         )
         for building, cx, cy, a, b, angle in zip(
-            buildings, center_world[:, 0].tolist(), center_world[:, 1].tolist(),
-            (semi_major * scale).tolist(), (semi_minor * scale).tolist(), angles, strict=True)
+            buildings,
+            center_world[:, 0].tolist(),
+            center_world[:, 1].tolist(),
+            (semi_major * scale).tolist(),
+            (semi_minor * scale).tolist(),
+            angles,
+            strict=True,
+        )
     ]
 
 
@@ -233,15 +241,18 @@ def _inertia_frame(hulls: _Hulls, r: float) -> tuple[FloatArray, FloatArray, Flo
     turn = np.add.reduceat(_cross(points, points[following]), starts)
     side = np.where(turn < 0.0, -1.0, 1.0)[owner]
     length = np.hypot(edge[:, 0], edge[:, 1])
-    normal = np.column_stack((edge[:, 1], -edge[:, 0])) * (side / np.where(length > 0, length, 1))[
-        :, None]
+    normal = (
+        np.column_stack((edge[:, 1], -edge[:, 0]))
+        * (side / np.where(length > 0, length, 1))[:, None]
+    )
     preceding = np.empty_like(following)
     preceding[following] = np.arange(len(points))
     bisector = normal + normal[preceding]
     bisector_length = np.hypot(bisector[:, 0], bisector[:, 1])
     bisector /= np.where(bisector_length > 0, bisector_length, 1.0)[:, None]
-    grown = (points[:, None, :] + r * np.stack((normal[preceding], bisector, normal), axis=1)
-             ).reshape(-1, 2)
+    grown = (
+        points[:, None, :] + r * np.stack((normal[preceding], bisector, normal), axis=1)
+    ).reshape(-1, 2)
     grown_starts = 3 * starts
     grown_following = np.arange(1, len(grown) + 1)
     grown_following[3 * ends - 1] = grown_starts
@@ -264,17 +275,20 @@ def _inertia_frame(hulls: _Hulls, r: float) -> tuple[FloatArray, FloatArray, Flo
     # isotropic hull (a square, a cylinder) takes the x axis.
     spread = np.hypot(ixx - iyy, 2.0 * ixy)
     isotropic = spread == 0.0
-    cos_2 = np.clip(np.where(isotropic, 1.0, ixx - iyy) / np.where(isotropic, 1.0, spread),
-                    -1.0, 1.0)
+    cos_2 = np.clip(
+        np.where(isotropic, 1.0, ixx - iyy) / np.where(isotropic, 1.0, spread), -1.0, 1.0
+    )
     sin_2_sign = np.where(isotropic, 0.0, ixy)  # sin(2 phi) has the sign of ixy
-    axis = np.column_stack((np.sqrt((1.0 + cos_2) / 2.0),
-                            np.copysign(np.sqrt((1.0 - cos_2) / 2.0), sin_2_sign)))
+    axis = np.column_stack(
+        (np.sqrt((1.0 + cos_2) / 2.0), np.copysign(np.sqrt((1.0 - cos_2) / 2.0), sin_2_sign))
+    )
     aspect = np.sqrt((ixx + iyy + spread) / (ixx + iyy - spread))
     return np.column_stack((cx, cy)), axis, aspect
 
 
-def _semi_axes(hulls: _Hulls, center: FloatArray, axis: FloatArray, aspect: FloatArray,
-               r: float) -> tuple[FloatArray, FloatArray]:
+def _semi_axes(
+    hulls: _Hulls, center: FloatArray, axis: FloatArray, aspect: FloatArray, r: float
+) -> tuple[FloatArray, FloatArray]:
     """Semi-axes along and across `axis` of the smallest ellipse centred at `center` whose
     support covers the grown hull's in the sampled directions (step 3 of the module
     docstring).
@@ -293,8 +307,9 @@ def _semi_axes(hulls: _Hulls, center: FloatArray, axis: FloatArray, aspect: Floa
     # The support of the stretched grown hull, maximised over the four directions the
     # ellipse's symmetry makes equivalent: max over vertices of |u| cos + |v| sin, plus the
     # stretched disc's.
-    support = np.maximum.reduceat(along[:, None] * _COS + across[:, None] * _SIN, hulls.starts,
-                                  axis=0) + r * np.hypot(_COS, stretch * _SIN)
+    support = np.maximum.reduceat(
+        along[:, None] * _COS + across[:, None] * _SIN, hulls.starts, axis=0
+    ) + r * np.hypot(_COS, stretch * _SIN)
     need = support * support  # N x D: A cos^2 + B sin^2 >= need in each direction
     cos2, sin2 = _COS * _COS, _SIN * _SIN
     first, second = need[:, _FIRST], need[:, _SECOND]
@@ -311,8 +326,15 @@ def _semi_axes(hulls: _Hulls, center: FloatArray, axis: FloatArray, aspect: Floa
     return np.sqrt(fit * a2[rows, best]), np.sqrt(fit * b2[rows, best]) / aspect
 
 
-def _rescale(hulls: _Hulls, center: FloatArray, semi_major: FloatArray, semi_minor: FloatArray,
-             cos_a: FloatArray, sin_a: FloatArray, r: float) -> FloatArray:
+def _rescale(
+    hulls: _Hulls,
+    center: FloatArray,
+    semi_major: FloatArray,
+    semi_minor: FloatArray,
+    cos_a: FloatArray,
+    sin_a: FloatArray,
+    r: float,
+) -> FloatArray:
     """The factor by which to grow each ellipse about its centre so that it contains the
     polygons circumscribing the discs of radius `r` around its hull's vertices, with the
     round-off guard (step 4 of the module docstring).

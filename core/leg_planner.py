@@ -112,8 +112,13 @@ def _hard_margin(params: PlanningParams) -> float:
     return 0.5 + 0.25 * params.sample_step_m
 
 
-def _failure(reason: FailureReason, message: str, obstacles: ObstacleIndex,
-             building: int | None, decisions: tuple[Decision, ...] = ()) -> LegFailure:
+def _failure(
+    reason: FailureReason,
+    message: str,
+    obstacles: ObstacleIndex,
+    building: int | None,
+    decisions: tuple[Decision, ...] = (),
+) -> LegFailure:
     building_id = obstacles.buildings[building].id if building is not None else None
     return LegFailure(reason, message, building_id, decisions)
 
@@ -131,8 +136,11 @@ def _configurations(points: Sequence[Point3], vehicle: Vehicle) -> list[Configur
     climb = PITCH_HEADROOM * vehicle.max_climb_rad
     descent = PITCH_HEADROOM * vehicle.max_descent_rad
     count = len(points)
-    headings = [math.atan2(b[1] - a[1], b[0] - a[0]) for a, b in itertools.pairwise(points)
-                if math.hypot(b[0] - a[0], b[1] - a[1]) > 1e-9]
+    headings = [
+        math.atan2(b[1] - a[1], b[0] - a[0])
+        for a, b in itertools.pairwise(points)
+        if math.hypot(b[0] - a[0], b[1] - a[1]) > 1e-9
+    ]
     for i, p in enumerate(points):
         vectors = []
         if i > 0:
@@ -157,9 +165,14 @@ def _configurations(points: Sequence[Point3], vehicle: Vehicle) -> list[Configur
     return poses
 
 
-def flyable_samples(points: Sequence[Point3], vehicle: Vehicle, step: float, *,
-                   start_turn: float = 0.0, end_turn: float = 0.0
-                   ) -> tuple[FloatArray, tuple[Configuration, ...]] | None:
+def flyable_samples(
+    points: Sequence[Point3],
+    vehicle: Vehicle,
+    step: float,
+    *,
+    start_turn: float = 0.0,
+    end_turn: float = 0.0,
+) -> tuple[FloatArray, tuple[Configuration, ...]] | None:
     """Samples (at most `step` apart) of the 3D Dubins path through distinct waypoints, and
     the poses used at them; None where a Dubins path is missing. `start_turn` and `end_turn`
     turn the heading at the first and last pose (radians), for helices over an end point.
@@ -173,14 +186,19 @@ def flyable_samples(points: Sequence[Point3], vehicle: Vehicle, step: float, *,
     # What the client flies is the polyline through the samples, and a chord across a turn
     # reads steeper and bends harder in pitch than the arc it cuts: sample finely against the
     # radii and keep a little headroom on the limits, so the polyline itself stays within them.
-    step = min(step, SAMPLES_PER_RADIUS * min(vehicle.min_turn_radius_m,
-                                              vehicle.min_vertical_radius_m))
+    step = min(
+        step, SAMPLES_PER_RADIUS * min(vehicle.min_turn_radius_m, vehicle.min_vertical_radius_m)
+    )
     chunks = []
     for a, b in itertools.pairwise(poses):
-        path = dubins_path_3d(a, b, vehicle.min_turn_radius_m,
-                              VERTICAL_RADIUS_HEADROOM * vehicle.min_vertical_radius_m,
-                              PITCH_HEADROOM * vehicle.max_climb_rad,
-                              PITCH_HEADROOM * vehicle.max_descent_rad)
+        path = dubins_path_3d(
+            a,
+            b,
+            vehicle.min_turn_radius_m,
+            VERTICAL_RADIUS_HEADROOM * vehicle.min_vertical_radius_m,
+            PITCH_HEADROOM * vehicle.max_climb_rad,
+            PITCH_HEADROOM * vehicle.max_descent_rad,
+        )
         if path is None:
             return None
         chunks.append(path.sample(step)[:-1])
@@ -225,22 +243,38 @@ def plan_leg(
     if s[2] < 0 or g[2] < 0:
         raise ValueError("heights are above the ground: z must be >= 0")
     r = params.safety_distance_m
-    for point, reason, name in ((s, FailureReason.START_IN_SAFETY_ZONE, "start"),
-                                (g, FailureReason.GOAL_IN_SAFETY_ZONE, "goal")):
+    for point, reason, name in (
+        (s, FailureReason.START_IN_SAFETY_ZONE, "start"),
+        (g, FailureReason.GOAL_IN_SAFETY_ZONE, "goal"),
+    ):
         if point[2] > params.max_altitude_m:
-            return _failure(FailureReason.ABOVE_MAX_ALTITUDE,
-                            f"the {name} is above the ceiling of {params.max_altitude_m} m",
-                            obstacles, None)
+            return _failure(
+                FailureReason.ABOVE_MAX_ALTITUDE,
+                f"the {name} is above the ceiling of {params.max_altitude_m} m",
+                obstacles,
+                None,
+            )
         clearance, nearest = obstacles.clearance(point, r + 1.0)
         if clearance < r + VERIFY_SLACK_M:
-            return _failure(reason, f"the {name} is {clearance:.2f} m from a building, "
-                            f"inside the safety distance of {r} m", obstacles, nearest)
+            return _failure(
+                reason,
+                f"the {name} is {clearance:.2f} m from a building, "
+                f"inside the safety distance of {r} m",
+                obstacles,
+                nearest,
+            )
 
     if math.dist(s, g) < 1e-6:
         samples = np.asarray([s, g], dtype=float)
-        return _finish(samples, (Configuration(*s), Configuration(*g)),
-                       (Decision("direct", None, "the start and the goal coincide"),),
-                       obstacles, vehicle, params, payload_kg)
+        return _finish(
+            samples,
+            (Configuration(*s), Configuration(*g)),
+            (Decision("direct", None, "the start and the goal coincide"),),
+            obstacles,
+            vehicle,
+            params,
+            payload_kg,
+        )
     layer = obstacles.layer(r)
     hard = _hard_margin(params)
     cruise = params.cruise_altitude_m
@@ -251,39 +285,62 @@ def plan_leg(
         # Searching for a climb-out or a glide-in where no straight slope fits in any
         # direction only wastes the budget: look first.
         margin = hard + 0.3 * vehicle.min_turn_radius_m
-        slopes["climb"] = _slope_fits(layer, s, cruise, vehicle, margin, hard + 1.0,
-                                      climbing=True)
-        slopes["glide"] = _slope_fits(layer, g, cruise, vehicle, margin, hard + 1.0,
-                                      climbing=False)
+        slopes["climb"] = _slope_fits(layer, s, cruise, vehicle, margin, hard + 1.0, climbing=True)
+        slopes["glide"] = _slope_fits(layer, g, cruise, vehicle, margin, hard + 1.0, climbing=False)
     for attempt in attempts:
         if attempt.order == strategy:
             continue  # the same search as an earlier attempt
         if not slopes.get(attempt.start, True) or not slopes.get(attempt.end, True):
             continue
         grow = hard + attempt.factor * vehicle.min_turn_radius_m
-        node_start: Point3 = ((s[0], s[1], s[2]) if attempt.start == "climb"
-                              else (s[0], s[1], max(s[2], cruise)))
+        node_start: Point3 = (
+            (s[0], s[1], s[2]) if attempt.start == "climb" else (s[0], s[1], max(s[2], cruise))
+        )
         search_goal = SearchGoal(g[0], g[1], g[2], column=attempt.column_goal)
         exempt = frozenset(
             layer.containing((s[0], s[1], 0.0), grow, hard)
             + layer.containing((g[0], g[1], 0.0), grow, hard)
         )
         settings = SearchSettings(
-            vehicle=vehicle, payload_kg=payload_kg, cruise_altitude_m=cruise,
-            max_altitude_m=params.max_altitude_m, grow_m=grow, hard_grow_m=hard,
-            top_margin_m=hard + 1.0, allow_fly_over=params.allow_fly_over,
-            strategy=attempt.order or strategy, deadline=deadline,
+            vehicle=vehicle,
+            payload_kg=payload_kg,
+            cruise_altitude_m=cruise,
+            max_altitude_m=params.max_altitude_m,
+            grow_m=grow,
+            hard_grow_m=hard,
+            top_margin_m=hard + 1.0,
+            allow_fly_over=params.allow_fly_over,
+            strategy=attempt.order or strategy,
+            deadline=deadline,
             max_expansions=attempt.expansions or SEARCH_EXPANSIONS,
         )
-        found = LegSearch(layer, obstacles.building_ids, node_start, search_goal, settings,
-                          exempt=exempt, climb_over_start=attempt.over_start).run()
-        if (isinstance(found, SearchFailure) and found.reason is FailureReason.BLOCKED
-                and attempt.over_start and attempt.column_goal):
-            found = _level_fallback(layer, node_start, g, settings, exempt,
-                                    climb_anywhere_over_start=True) or found
+        found = LegSearch(
+            layer,
+            obstacles.building_ids,
+            node_start,
+            search_goal,
+            settings,
+            exempt=exempt,
+            climb_over_start=attempt.over_start,
+        ).run()
+        if (
+            isinstance(found, SearchFailure)
+            and found.reason is FailureReason.BLOCKED
+            and attempt.over_start
+            and attempt.column_goal
+        ):
+            found = (
+                _level_fallback(
+                    layer, node_start, g, settings, exempt, climb_anywhere_over_start=True
+                )
+                or found
+            )
         if isinstance(found, SearchFailure):
-            building = int(layer.owner[found.building_index]) if (
-                found.building_index is not None) else None
+            building = (
+                int(layer.owner[found.building_index])
+                if (found.building_index is not None)
+                else None
+            )
             failure = _failure(found.reason, found.message, obstacles, building, found.decisions)
             if found.reason is FailureReason.BUDGET_EXHAUSTED:
                 return failure
@@ -308,22 +365,35 @@ def plan_leg(
         # touches a building beside the start or goal, the others are tried.
         turns = HELIX_HEADINGS if "helix" in (attempt.start, attempt.end) else (0.0,)
         for turn in turns:
-            candidate = flyable_samples(
-                flown, vehicle, params.sample_step_m,
-                start_turn=turn if attempt.start == "helix" else 0.0,
-                end_turn=turn if attempt.end == "helix" else 0.0,
-            ) if len(flown) > 1 else (np.asarray([flown[0]]),
-                                      tuple(_configurations(flown, vehicle)))
+            candidate = (
+                flyable_samples(
+                    flown,
+                    vehicle,
+                    params.sample_step_m,
+                    start_turn=turn if attempt.start == "helix" else 0.0,
+                    end_turn=turn if attempt.end == "helix" else 0.0,
+                )
+                if len(flown) > 1
+                else (np.asarray([flown[0]]), tuple(_configurations(flown, vehicle)))
+            )
             if candidate is not None and not _touches(layer, candidate[0], hard, exempt):
                 smoothed = candidate
                 break
         if smoothed is None:
-            last = _failure(FailureReason.BLOCKED,
-                            "the flyable path could not keep clear of the envelopes",
-                            obstacles, None, found.decisions)
+            last = _failure(
+                FailureReason.BLOCKED,
+                "the flyable path could not keep clear of the envelopes",
+                obstacles,
+                None,
+                found.decisions,
+            )
             if time.perf_counter() > deadline:
-                return _failure(FailureReason.BUDGET_EXHAUSTED,
-                                "the planning time budget ran out", obstacles, None)
+                return _failure(
+                    FailureReason.BUDGET_EXHAUSTED,
+                    "the planning time budget ran out",
+                    obstacles,
+                    None,
+                )
             continue
         samples, poses = smoothed
         if attempt.start == "vertical":
@@ -335,9 +405,14 @@ def plan_leg(
     return last
 
 
-def _level_fallback(layer: EnvelopeLayer, start: Point3, goal: Sequence[float],
-                    settings: SearchSettings, exempt: frozenset[int],
-                    climb_anywhere_over_start: bool) -> SearchResult | None:
+def _level_fallback(
+    layer: EnvelopeLayer,
+    start: Point3,
+    goal: Sequence[float],
+    settings: SearchSettings,
+    exempt: frozenset[int],
+    climb_anywhere_over_start: bool,
+) -> SearchResult | None:
     """The shortest level way round on the visibility graph of the envelopes, for when the
     tangent-guided search boxes itself in: at the start's altitude, and, for a vehicle that
     can climb over its start, also just under the ceiling, where few buildings still stand in
@@ -355,30 +430,55 @@ def _level_fallback(layer: EnvelopeLayer, start: Point3, goal: Sequence[float],
         now = time.perf_counter()
         share = min(settings.deadline, now + FALLBACK_SHARE * (settings.deadline - now))
         path = shortest_level_path(
-            layer, (start[0], start[1]), (goal[0], goal[1]), altitude, settings.grow_m,
-            settings.hard_grow_m, settings.top_margin_m, TANGENT_CLEARANCE_M, exempt, share)
+            layer,
+            (start[0], start[1]),
+            (goal[0], goal[1]),
+            altitude,
+            settings.grow_m,
+            settings.hard_grow_m,
+            settings.top_margin_m,
+            TANGENT_CLEARANCE_M,
+            exempt,
+            share,
+        )
         if path is None:
             continue
         points = tuple((x, y, altitude) for x, y in path)
-        energy = (sum(rates.segment_wh(math.dist(a[:2], b[:2]), 0.0)
-                      for a, b in itertools.pairwise(points))
-                  + rates.segment_wh(0.0, altitude - start[2])
-                  + rates.segment_wh(0.0, goal[2] - altitude))
+        energy = (
+            sum(
+                rates.segment_wh(math.dist(a[:2], b[:2]), 0.0)
+                for a, b in itertools.pairwise(points)
+            )
+            + rates.segment_wh(0.0, altitude - start[2])
+            + rates.segment_wh(0.0, goal[2] - altitude)
+        )
         if best is None or energy < best[0]:
             best = (energy, points, altitude)
     if best is None:
         return None
     _, points, altitude = best
-    decision = Decision("fly_around", None, f"shortest way round at {altitude:.1f} m on the "
-                        "visibility graph of the envelopes (the tangent search was boxed in)")
+    decision = Decision(
+        "fly_around",
+        None,
+        f"shortest way round at {altitude:.1f} m on the "
+        "visibility graph of the envelopes (the tangent search was boxed in)",
+    )
     return SearchResult(points, (decision,))
 
 
 SLOPE_DIRECTIONS = 16
 
 
-def _slope_fits(layer: EnvelopeLayer, point: Sequence[float], cruise_m: float, vehicle: Vehicle,
-                grow_m: float, top_margin_m: float, *, climbing: bool) -> bool:
+def _slope_fits(
+    layer: EnvelopeLayer,
+    point: Sequence[float],
+    cruise_m: float,
+    vehicle: Vehicle,
+    grow_m: float,
+    top_margin_m: float,
+    *,
+    climbing: bool,
+) -> bool:
     """Whether a straight climb from `point` to cruise altitude (or a glide down to it) fits
     in at least one of a few directions without entering a grown envelope."""
     rise = cruise_m - float(point[2])
@@ -395,16 +495,23 @@ def _slope_fits(layer: EnvelopeLayer, point: Sequence[float], cruise_m: float, v
     return False
 
 
-def _touches(layer: EnvelopeLayer, samples: FloatArray, hard: float, exempt: frozenset[int]
-             ) -> bool:
+def _touches(
+    layer: EnvelopeLayer, samples: FloatArray, hard: float, exempt: frozenset[int]
+) -> bool:
     if layer.first_point_conflict(samples, hard, hard, skip=exempt) is not None:
         return True
     return bool(exempt) and layer.exact_samples_conflict(samples, exempt, hard) is not None
 
 
-def _finish(samples: FloatArray, poses: tuple[Configuration, ...],
-            decisions: tuple[Decision, ...], obstacles: ObstacleIndex, vehicle: Vehicle,
-            params: PlanningParams, payload_kg: float) -> LegResult:
+def _finish(
+    samples: FloatArray,
+    poses: tuple[Configuration, ...],
+    decisions: tuple[Decision, ...],
+    obstacles: ObstacleIndex,
+    vehicle: Vehicle,
+    params: PlanningParams,
+    payload_kg: float,
+) -> LegResult:
     report = verify_path(samples, obstacles.prisms, vertical_ends=vehicle.vertical_takeoff)
     broken = violations(report, vehicle, params)
     if broken:

@@ -26,6 +26,7 @@ import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import shapely
 import shapely.geometry.polygon
@@ -141,8 +142,10 @@ class LegSearch:
         self.climb_slope = math.tan(SLOPE_USE * vehicle.max_climb_rad)
         self.descent_slope = math.tan(SLOPE_USE * vehicle.max_descent_rad)
         # Horizontal room the vertical arcs at both ends of a slope need.
-        self.arc_room = 2.0 * vehicle.min_vertical_radius_m * math.tan(
-            0.5 * max(vehicle.max_climb_rad, vehicle.max_descent_rad)
+        self.arc_room = (
+            2.0
+            * vehicle.min_vertical_radius_m
+            * math.tan(0.5 * max(vehicle.max_climb_rad, vehicle.max_descent_rad))
         )
         self.conflict_counts: dict[int, int] = {}
         self.refusals: list[Decision] = []
@@ -199,6 +202,7 @@ class LegSearch:
         if abs(dz) / slope + self.arc_room <= dh:
             return [target]
         return None
+
     def _energy(self, points: Sequence[Point3]) -> float:
         total = 0.0
         rates = self.rates
@@ -223,13 +227,15 @@ class LegSearch:
         of the segment (a waypoint made for a neighbour can sit in this one's margin) is held
         to the smaller hard margin instead: leaving or reaching its margin is allowed, coming
         closer than the hard margin is not."""
-        hits = self.layer.segment_conflicts(p0, p1, self.s.grow_m, self.s.top_margin_m,
-                                            skip=self.exempt)
+        hits = self.layer.segment_conflicts(
+            p0, p1, self.s.grow_m, self.s.top_margin_m, skip=self.exempt
+        )
         for hit in hits:
             if hit.entry_t > 1e-9 and hit.exit_t < 1.0 - 1e-9:
                 return hit
-            if self.layer.segment_conflicts(p0, p1, self.s.hard_grow_m, self.s.top_margin_m,
-                                            only=(hit.envelope,)):
+            if self.layer.segment_conflicts(
+                p0, p1, self.s.hard_grow_m, self.s.top_margin_m, only=(hit.envelope,)
+            ):
                 return hit
         return None
 
@@ -245,8 +251,9 @@ class LegSearch:
     def _count_conflicts(self, points: Sequence[Point3]) -> tuple[int, set[int]]:
         seen: set[int] = set()
         for p0, p1 in itertools.pairwise(points):
-            for hit in self.layer.segment_conflicts(p0, p1, self.s.grow_m, self.s.top_margin_m,
-                                                    skip=self.exempt):
+            for hit in self.layer.segment_conflicts(
+                p0, p1, self.s.grow_m, self.s.top_margin_m, skip=self.exempt
+            ):
                 seen.add(hit.envelope)
         return len(seen), seen
 
@@ -270,17 +277,24 @@ class LegSearch:
     # -- candidates (paper 4.2.3) ------------------------------------------------------------
     def _ellipse(self, envelope: int, grow: float) -> Ellipse:
         layer = self.layer
-        return Ellipse(float(layer.cx[envelope]), float(layer.cy[envelope]),
-                       float(layer.a[envelope]) + grow, float(layer.b[envelope]) + grow,
-                       float(layer.cos[envelope]), float(layer.sin[envelope]))
+        return Ellipse(
+            float(layer.cx[envelope]),
+            float(layer.cy[envelope]),
+            float(layer.a[envelope]) + grow,
+            float(layer.b[envelope]) + grow,
+            float(layer.cos[envelope]),
+            float(layer.sin[envelope]),
+        )
 
     def _grow_outside(self, envelope: int, *points: Point3) -> float | None:
         """The search margin for this envelope, shrunk (down to the hard margin) until every
         point given lies outside the grown ellipse; None when even the hard margin holds one."""
         grow, hard = self.s.grow_m + TANGENT_CLEARANCE_M, self.s.hard_grow_m
+
         def outside(g: float) -> bool:
             e = self._ellipse(envelope, g)
             return not any(e.contains(q[0], q[1]) for q in points)
+
         if outside(grow):
             return grow
         if not outside(hard):
@@ -291,8 +305,9 @@ class LegSearch:
             lo, hi = (mid, hi) if outside(mid) else (lo, mid)
         return lo
 
-    def _candidates(self, state: _State, target: Point3, envelope: int, cruise_z: float
-                    ) -> list[_State]:
+    def _candidates(
+        self, state: _State, target: Point3, envelope: int, cruise_z: float
+    ) -> list[_State]:
         """Fly-around points on both sides at the height where the conflict happens, and the
         fly-over pair, ordered for the paper's strategy by rules 1-4 and Algorithm 3."""
         building = self.building_ids[int(self.layer.owner[envelope])]
@@ -301,7 +316,7 @@ class LegSearch:
         if grow is None:
             return []
         ellipse = self._ellipse(envelope, grow)
-        around: list[tuple[tuple, _State]] = []
+        around: list[tuple[tuple[Any, ...], _State]] = []
         for side in (1, -1):
             corners = fly_around_points(ellipse, (p[0], p[1]), (target[0], target[1]), side)
             if corners is None:
@@ -315,9 +330,15 @@ class LegSearch:
                     continue
                 points, size = cluster
                 what = f"a cluster of {size} envelopes too close to pass between"
-            child = self._push_targets(state, points, Decision(
-                "fly_around", building,
-                f"{'left' if side > 0 else 'right'} of {what} at {cruise_z:.1f} m"))
+            child = self._push_targets(
+                state,
+                points,
+                Decision(
+                    "fly_around",
+                    building,
+                    f"{'left' if side > 0 else 'right'} of {what} at {cruise_z:.1f} m",
+                ),
+            )
             key = self._paper_key(state, points, target) if self.s.strategy == "paper" else ()
             around.append((key, child))
         around.sort(key=lambda item: item[0])
@@ -341,16 +362,16 @@ class LegSearch:
             found.update(self.layer.containing(q, self.s.hard_grow_m, self.s.top_margin_m))
         return found
 
-    def _cluster_fly_around(self, envelope: int, blockers: set[int], p: Point3, target: Point3,
-                            side: int, z: float) -> tuple[tuple[Point3, ...], int] | None:
+    def _cluster_fly_around(
+        self, envelope: int, blockers: set[int], p: Point3, target: Point3, side: int, z: float
+    ) -> tuple[tuple[Point3, ...], int] | None:
         """Fly around the convex hull of an envelope and the neighbours its own fly-around
         points fall into, growing the cluster until the points are free (a tangent method
         otherwise shuttles between two obstacles that stand too close to pass between)."""
         cluster = {envelope} | blockers
         grow = self.s.grow_m + TANGENT_CLEARANCE_M
         for _ in range(MAX_CLUSTER_ROUNDS):
-            vertices = [v for e in sorted(cluster)
-                        for v in ellipse_polygon(self._ellipse(e, grow))]
+            vertices = [v for e in sorted(cluster) for v in ellipse_polygon(self._ellipse(e, grow))]
             hull = shapely.MultiPoint(vertices).convex_hull
             if not isinstance(hull, shapely.Polygon):
                 return None
@@ -369,8 +390,11 @@ class LegSearch:
         """Fly-around points for a building next to the start or goal, around its exact zone
         (footprint grown by r and the margins) rather than its envelope."""
         # The smallest rectangle round the zone: few corners, and all of them outside it.
-        zone = shapely.oriented_envelope(self.layer.exact_zone(envelope).buffer(
-            self.s.hard_grow_m + TANGENT_CLEARANCE_M, quad_segs=2))
+        zone = shapely.oriented_envelope(
+            self.layer.exact_zone(envelope).buffer(
+                self.s.hard_grow_m + TANGENT_CLEARANCE_M, quad_segs=2
+            )
+        )
         if not isinstance(zone, shapely.Polygon):
             return []
         ring = list(shapely.geometry.polygon.orient(zone, 1.0).exterior.coords)[:-1]
@@ -382,31 +406,50 @@ class LegSearch:
             if corners is None:
                 continue
             points = tuple((x, y, p[2]) for x, y in corners)
-            child = self._push_targets(state, points, Decision(
-                "fly_around", building,
-                f"{'left' if side > 0 else 'right'} of the building next to the start or goal"))
+            child = self._push_targets(
+                state,
+                points,
+                Decision(
+                    "fly_around",
+                    building,
+                    f"{'left' if side > 0 else 'right'} of the building next to the start or goal",
+                ),
+            )
             child.last_avoided = envelope
             children.append(child)
         return children
 
-    def _push_targets(self, state: _State, points: tuple[Point3, ...], decision: Decision
-                      ) -> _State:
+    def _push_targets(
+        self, state: _State, points: tuple[Point3, ...], decision: Decision
+    ) -> _State:
         # The new state replaces `state` in the chain: same position, reached by the same edge.
-        return _State(state.position, points + state.pending, state.g, state.parent, state.via,
-                      (*state.decisions, decision), state.last_avoided)
+        return _State(
+            state.position,
+            points + state.pending,
+            state.g,
+            state.parent,
+            state.via,
+            (*state.decisions, decision),
+            state.last_avoided,
+        )
 
-    def _fly_over(self, state: _State, target: Point3, envelope: int, cruise_z: float,
-                  building: str) -> _State | None:
+    def _fly_over(
+        self, state: _State, target: Point3, envelope: int, cruise_z: float, building: str
+    ) -> _State | None:
         if not self.s.allow_fly_over:
             return None
         p = state.position
         top = float(self.layer.top[envelope])
         z_over = max(top + self.s.top_margin_m, p[2], self.s.cruise_altitude_m)
         if z_over >= self.s.max_altitude_m:
-            self.refusals.append(Decision(
-                "fly_over_refused", building,
-                f"would need {z_over:.1f} m, at or above the ceiling "
-                f"{self.s.max_altitude_m:.1f} m"))
+            self.refusals.append(
+                Decision(
+                    "fly_over_refused",
+                    building,
+                    f"would need {z_over:.1f} m, at or above the ceiling "
+                    f"{self.s.max_altitude_m:.1f} m",
+                )
+            )
             return None
         decision = Decision("fly_over", building, f"over the roof at {z_over:.1f} m")
         pair = self._over_pair(envelope, p, target, z_over)
@@ -420,27 +463,39 @@ class LegSearch:
         pair = self._over_pair(envelope, parent.position, target, z_over)
         if pair is None or self._edge(parent.position, pair[0]) is None:
             return None
-        return _State(parent.position, pair + state.pending, parent.g, parent.parent,
-                      parent.via, (*parent.decisions, *state.decisions, decision),
-                      parent.last_avoided)
+        return _State(
+            parent.position,
+            pair + state.pending,
+            parent.g,
+            parent.parent,
+            parent.via,
+            (*parent.decisions, *state.decisions, decision),
+            parent.last_avoided,
+        )
 
-    def _over_pair(self, envelope: int, p: Point3, target: Point3, z_over: float
-                   ) -> tuple[Point3, Point3] | None:
+    def _over_pair(
+        self, envelope: int, p: Point3, target: Point3, z_over: float
+    ) -> tuple[Point3, Point3] | None:
         """The fly-over pair P, Q: where the line p -> target enters and leaves the envelope,
         at the fly-over height (paper Fig. 7)."""
         grow = self._grow_outside(envelope, p, target)
         if grow is None:
             return None
-        crossing = line_crossing(self._ellipse(envelope, grow), (p[0], p[1]),
-                                 (target[0], target[1]))
+        crossing = line_crossing(
+            self._ellipse(envelope, grow), (p[0], p[1]), (target[0], target[1])
+        )
         if crossing is None or crossing[0] <= 0.0 or crossing[1] >= 1.0:
             return None
         t_in, t_out = crossing
         dx, dy = target[0] - p[0], target[1] - p[1]
-        return ((p[0] + dx * t_in, p[1] + dy * t_in, z_over),
-                (p[0] + dx * t_out, p[1] + dy * t_out, z_over))
+        return (
+            (p[0] + dx * t_in, p[1] + dy * t_in, z_over),
+            (p[0] + dx * t_out, p[1] + dy * t_out, z_over),
+        )
 
-    def _paper_key(self, state: _State, points: tuple[Point3, ...], target: Point3) -> tuple:
+    def _paper_key(
+        self, state: _State, points: tuple[Point3, ...], target: Point3
+    ) -> tuple[Any, ...]:
         """Rules 1-4: fewest conflicts on the origin tangent, avoid the last obstacle avoided,
         fewest conflicts on the end tangent, shortest."""
         first_leg = [state.position, points[0]]
@@ -451,16 +506,16 @@ class LegSearch:
         length = sum(math.dist(a, b) for a, b in itertools.pairwise([state.position, *rest]))
         return (origin_count, hits_last, end_count, length)
 
-    def _paper_prefers_over(self, state: _State, around: _State, over: _State,
-                            target: Point3) -> bool:
+    def _paper_prefers_over(
+        self, state: _State, around: _State, over: _State, target: Point3
+    ) -> bool:
         """Algorithm 3 (with the ceiling reading of NOTES.md already applied when making P, Q)."""
         p = state.position
         if p[2] > self.s.cruise_altitude_m + 1e-6:
             return False
         pushed = len(around.pending) - len(state.pending)
         around_points = [p, *(self._resolve(q, p[2]) for q in around.pending[:pushed]), target]
-        over_points = [over.position, *(self._resolve(q, p[2]) for q in over.pending[:2]),
-                       target]
+        over_points = [over.position, *(self._resolve(q, p[2]) for q in over.pending[:2]), target]
         around_energy = self._energy(around_points)
         over_energy = self._energy(over_points)
         _, after_over = self._count_conflicts(over_points[-2:])
@@ -473,9 +528,10 @@ class LegSearch:
         return around_count > over_count
 
     # -- the search --------------------------------------------------------------------------
-    def _key(self, state: _State) -> tuple:
-        def r(p: Point3 | None) -> tuple | None:
+    def _key(self, state: _State) -> tuple[Any, ...]:
+        def r(p: Point3 | None) -> tuple[float, ...] | None:
             return None if p is None else (round(p[0], 2), round(p[1], 2), round(p[2], 2))
+
         # Only the next target: states that differ deeper in their stacks are, in practice,
         # the same detour reached twice, and keeping both makes the search exponential.
         return (r(state.position), r(state.pending[0]) if state.pending else None)
@@ -498,8 +554,15 @@ class LegSearch:
             if exact is not None:
                 return self._exact_candidates(state, target, exact)
             energy = self._energy(polyline)
-            child = _State(target, state.pending[1:], state.g + energy, state,
-                           tuple(points), (), state.last_avoided)
+            child = _State(
+                target,
+                state.pending[1:],
+                state.g + energy,
+                state,
+                tuple(points),
+                (),
+                state.last_avoided,
+            )
             return [child]
         conflict, entry_z = found
         envelope = conflict.envelope
@@ -508,13 +571,14 @@ class LegSearch:
             return []
         # Fly around at the current flight height (paper 4.2.3); only while still climbing
         # out below cruise altitude is that the height where the conflict happens.
-        return self._candidates(state, target, envelope,
-                                state.position[2] if at_cruise else entry_z)
+        return self._candidates(
+            state, target, envelope, state.position[2] if at_cruise else entry_z
+        )
 
     def run(self) -> SearchResult | SearchFailure:
         root = _State(self.start, (None,), 0.0)
         counter = itertools.count()
-        closed: set[tuple] = set()
+        closed: set[tuple[Any, ...]] = set()
         frontier: list[tuple[float, int, _State]] = []
         stack: list[_State] = []
         best_first = self.s.strategy != "paper"
@@ -530,8 +594,11 @@ class LegSearch:
         expansions = 0
         while frontier or stack:
             if time.perf_counter() > self.s.deadline:
-                return SearchFailure(FailureReason.BUDGET_EXHAUSTED,
-                                     "the planning time budget ran out", self._most_blocking())
+                return SearchFailure(
+                    FailureReason.BUDGET_EXHAUSTED,
+                    "the planning time budget ran out",
+                    self._most_blocking(),
+                )
             state = heapq.heappop(frontier)[2] if best_first else stack.pop()
             if not state.pending:
                 return self._result(state)
@@ -543,7 +610,7 @@ class LegSearch:
             if expansions > self.s.max_expansions:
                 break
             children = self._expand(state)
-            for child in (children if best_first else reversed(children)):
+            for child in children if best_first else reversed(children):
                 if self._key(child) not in closed:
                     push(child)
         blocking = self._most_blocking()
@@ -572,9 +639,12 @@ class LegSearch:
             j = len(points) - 1
             while j > i + 1:
                 a, b = points[i], points[j]
-                level = all(abs(q[2] - a[2]) < 1e-6 for q in points[i:j + 1])
-                if (level and self._segment_conflict(a, b) is None
-                        and self._exact_conflict([a, b]) is None):
+                level = all(abs(q[2] - a[2]) < 1e-6 for q in points[i : j + 1])
+                if (
+                    level
+                    and self._segment_conflict(a, b) is None
+                    and self._exact_conflict([a, b]) is None
+                ):
                     break
                 j -= 1
             kept.append(points[j])

@@ -139,8 +139,13 @@ class PlanningParams:
     allow_fly_over: bool = True
 
     def __post_init__(self) -> None:
-        for name in ("cruise_altitude_m", "max_altitude_m", "safety_distance_m",
-                     "sample_step_m", "time_budget_s"):
+        for name in (
+            "cruise_altitude_m",
+            "max_altitude_m",
+            "safety_distance_m",
+            "sample_step_m",
+            "time_budget_s",
+        ):
             _finite(name, getattr(self, name))
         _require(self.cruise_altitude_m > 0, "cruise_altitude_m must be > 0")
         _require(

@@ -84,27 +84,34 @@ def _polygons(geometry: BaseGeometry) -> list[Polygon]:
     return []
 
 
-def _fit_city(buildings: Sequence[Building], safety_distance_m: float
-              ) -> list[tuple[Envelope, Polygon, int]]:
+def _fit_city(
+    buildings: Sequence[Building], safety_distance_m: float
+) -> list[tuple[Envelope, Polygon, int]]:
     """Envelopes for every building (split where one ellipse fits badly), each with the part of
     the footprint it encloses and the index of its building. Fitted in batches: all parts of
     one split depth at once."""
-    pending = [(part, index) for index, building in enumerate(buildings)
-               for part in _polygons(building.footprint)]
+    pending = [
+        (part, index)
+        for index, building in enumerate(buildings)
+        for part in _polygons(building.footprint)
+    ]
     result: list[tuple[Envelope, Polygon, int]] = []
     r = safety_distance_m
     for depth in range(SPLIT_MAX_DEPTH + 1):
         if not pending:
             break
-        pieces = [Building(part, buildings[index].height_m, buildings[index].id)
-                  for part, index in pending]
+        pieces = [
+            Building(part, buildings[index].height_m, buildings[index].id)
+            for part, index in pending
+        ]
         envelopes = fit_envelopes(pieces, r)
         hulls = shapely.convex_hull(np.array([part for part, _ in pending], dtype=object))
         # A convex polygon grown by r has area A + P r + pi r^2.
         grown_area = shapely.area(hulls) + shapely.length(hulls) * r + math.pi * r * r
         following: list[tuple[Polygon, int]] = []
-        for (part, index), envelope, grown in zip(pending, envelopes, grown_area.tolist(),
-                                                 strict=True):
+        for (part, index), envelope, grown in zip(
+            pending, envelopes, grown_area.tolist(), strict=True
+        ):
             ellipse_area = math.pi * envelope.semi_major_m * envelope.semi_minor_m
             wants_split = (
                 depth < SPLIT_MAX_DEPTH
@@ -158,8 +165,12 @@ class EnvelopeLayer:
         self._top_list = self.top.tolist()
         # Broad phase: the ellipses' bounding circles' boxes, queried with a distance.
         boxes = [
-            shapely.box(e.center_x_m - e.semi_major_m, e.center_y_m - e.semi_major_m,
-                        e.center_x_m + e.semi_major_m, e.center_y_m + e.semi_major_m)
+            shapely.box(
+                e.center_x_m - e.semi_major_m,
+                e.center_y_m - e.semi_major_m,
+                e.center_x_m + e.semi_major_m,
+                e.center_y_m + e.semi_major_m,
+            )
             for e in envelopes
         ]
         self._tree = shapely.STRtree(boxes)
@@ -184,8 +195,9 @@ class EnvelopeLayer:
                 self._grids[band] = grid
             return grid
 
-    def near_segment(self, p0: Sequence[float], p1: Sequence[float], grow_m: float,
-                     min_top_m: float = 0.0) -> np.ndarray:
+    def near_segment(
+        self, p0: Sequence[float], p1: Sequence[float], grow_m: float, min_top_m: float = 0.0
+    ) -> np.ndarray:
         """Indices of envelopes whose bounding box comes within `grow_m` of the segment (xy),
         among those whose top exceeds `min_top_m` (and maybe a few lower ones)."""
         if len(self.envelopes) == 0:
@@ -201,8 +213,9 @@ class EnvelopeLayer:
         return np.asarray(found, dtype=np.int64)
 
     # -- narrow phase ------------------------------------------------------------------------
-    def _local(self, idx: np.ndarray, x: FloatArray, y: FloatArray, grow_m: float
-               ) -> tuple[FloatArray, FloatArray]:
+    def _local(
+        self, idx: np.ndarray, x: FloatArray, y: FloatArray, grow_m: float
+    ) -> tuple[FloatArray, FloatArray]:
         """Coordinates of points in each envelope's unit-circle frame: shape (len(idx), N)."""
         dx = x[None, :] - self.cx[idx, None]
         dy = y[None, :] - self.cy[idx, None]
@@ -236,9 +249,11 @@ class EnvelopeLayer:
     ) -> list[SegmentConflict]:
         """Every envelope the segment enters, ordered by where it enters (among `only`, when
         given)."""
-        idx = (np.asarray(only, dtype=np.int64) if only is not None
-               else self.near_segment(p0, p1, grow_m,
-                                      min(float(p0[2]), float(p1[2])) - grow_top_m))
+        idx = (
+            np.asarray(only, dtype=np.int64)
+            if only is not None
+            else self.near_segment(p0, p1, grow_m, min(float(p0[2]), float(p1[2])) - grow_top_m)
+        )
         skipped = set(skip)
         if skipped:
             idx = np.array([i for i in idx if int(i) not in skipped], dtype=np.int64)
@@ -288,9 +303,14 @@ class EnvelopeLayer:
         hits.sort(key=lambda h: h.entry_t)
         return hits
 
-    def _segment_conflicts_vectorised(self, idx: np.ndarray, p0: Sequence[float],
-                                      p1: Sequence[float], grow_m: float, grow_top_m: float
-                                      ) -> list[SegmentConflict]:
+    def _segment_conflicts_vectorised(
+        self,
+        idx: np.ndarray,
+        p0: Sequence[float],
+        p1: Sequence[float],
+        grow_m: float,
+        grow_top_m: float,
+    ) -> list[SegmentConflict]:
         """`segment_conflicts` for many candidates at once (long segments), in numpy."""
         x = np.array([p0[0], p1[0]], dtype=float)
         y = np.array([p0[1], p1[1]], dtype=float)
@@ -333,8 +353,7 @@ class EnvelopeLayer:
         if len(self.envelopes) == 0 or len(samples) == 0:
             return None
         points = shapely.points(samples[:, 0], samples[:, 1])
-        sample_idx, env_idx = self._tree.query(points, predicate="dwithin",
-                                               distance=grow_m + 1e-6)
+        sample_idx, env_idx = self._tree.query(points, predicate="dwithin", distance=grow_m + 1e-6)
         if len(sample_idx) == 0:
             return None
         skipped = set(skip)
@@ -361,8 +380,9 @@ class EnvelopeLayer:
         if grow_m <= GRID_PAD_M:
             found = sorted(self._grid_above(z - grow_top_m).along(x, y, x, y))
         else:
-            found = self._tree.query(shapely.Point(x, y), predicate="dwithin",
-                                     distance=grow_m + 1e-6).tolist()
+            found = self._tree.query(
+                shapely.Point(x, y), predicate="dwithin", distance=grow_m + 1e-6
+            ).tolist()
         inside = []
         for i in found:
             if z >= self._top_list[i] + grow_top_m:
@@ -404,8 +424,9 @@ class EnvelopeLayer:
                 best = (int(hits[0]), envelope)
         return best
 
-    def exact_segment_conflict(self, p0: Sequence[float], p1: Sequence[float],
-                               envelopes: Iterable[int], grow_m: float) -> bool:
+    def exact_segment_conflict(
+        self, p0: Sequence[float], p1: Sequence[float], envelopes: Iterable[int], grow_m: float
+    ) -> bool:
         """Whether the straight segment enters the exact zone (grown by `grow_m`) of one of
         `envelopes` below its top: one prepared intersection test per envelope."""
         z0, z1 = float(p0[2]), float(p1[2])
@@ -477,17 +498,26 @@ class _Grid:
     """A uniform grid over envelope boxes (centre +- semi-major, padded): the broad phase of
     scalar segment and point queries."""
 
-    def __init__(self, members: np.ndarray, cx: FloatArray, cy: FloatArray, radius: FloatArray,
-                 cell_m: float, pad_m: float) -> None:
+    def __init__(
+        self,
+        members: np.ndarray,
+        cx: FloatArray,
+        cy: FloatArray,
+        radius: FloatArray,
+        cell_m: float,
+        pad_m: float,
+    ) -> None:
         self.cell = cell_m
         self.cells: dict[tuple[int, int], list[int]] = {}
         ids = members.tolist()
-        for i, x, y, r in zip(ids, cx[members].tolist(), cy[members].tolist(),
-                              radius[members].tolist(), strict=True):
+        for i, x, y, r in zip(
+            ids, cx[members].tolist(), cy[members].tolist(), radius[members].tolist(), strict=True
+        ):
             reach = r + pad_m
             for gx in range(math.floor((x - reach) / cell_m), math.floor((x + reach) / cell_m) + 1):
-                for gy in range(math.floor((y - reach) / cell_m),
-                                math.floor((y + reach) / cell_m) + 1):
+                for gy in range(
+                    math.floor((y - reach) / cell_m), math.floor((y + reach) / cell_m) + 1
+                ):
                     self.cells.setdefault((gx, gy), []).append(i)
 
     def along(self, x0: float, y0: float, x1: float, y1: float) -> set[int]:

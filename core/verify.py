@@ -148,17 +148,14 @@ def violations(
             f"1/{vehicle.min_vertical_radius_m} m (+{curvature_tolerance:.0%})"
         )
     if report.max_pitch_deg > vehicle.max_climb_deg + PITCH_TOLERANCE_DEG:
-        found.append(
-            f"climb of {report.max_pitch_deg:.2f} deg exceeds {vehicle.max_climb_deg} deg"
-        )
+        found.append(f"climb of {report.max_pitch_deg:.2f} deg exceeds {vehicle.max_climb_deg} deg")
     if report.min_pitch_deg < -vehicle.max_descent_deg - PITCH_TOLERANCE_DEG:
         found.append(
             f"descent of {-report.min_pitch_deg:.2f} deg exceeds {vehicle.max_descent_deg} deg"
         )
     if report.max_altitude_m > params.max_altitude_m + ALTITUDE_TOLERANCE_M:
         found.append(
-            f"altitude {report.max_altitude_m:.2f} m is above the maximum "
-            f"{params.max_altitude_m} m"
+            f"altitude {report.max_altitude_m:.2f} m is above the maximum {params.max_altitude_m} m"
         )
     if report.min_altitude_m < -ALTITUDE_TOLERANCE_M:
         found.append(f"altitude {report.min_altitude_m:.2f} m is below the ground")
@@ -180,9 +177,7 @@ def _densify(points: FloatArray, spacing_m: float) -> tuple[FloatArray, FloatArr
     pieces = np.maximum(np.ceil(lengths / spacing_m).astype(np.int64), 1)
     step_of_piece = np.repeat(np.arange(len(steps)), pieces)
     first_piece = np.cumsum(pieces) - pieces
-    fraction = (np.arange(len(step_of_piece)) - first_piece[step_of_piece]) / pieces[
-        step_of_piece
-    ]
+    fraction = (np.arange(len(step_of_piece)) - first_piece[step_of_piece]) / pieces[step_of_piece]
     dense = points[step_of_piece] + fraction[:, None] * steps[step_of_piece]
     dense = np.vstack((dense, points[-1:]))
     piece_length: FloatArray = lengths[step_of_piece] / pieces[step_of_piece]
@@ -202,14 +197,17 @@ def _least_clearance(
     ends = np.minimum(starts + _CHUNK_POINTS, last)  # inclusive: chunks share their end point
     low = np.minimum(np.minimum.reduceat(dense, starts, axis=0), dense[ends])
     high = np.maximum(np.maximum.reduceat(dense, starts, axis=0), dense[ends])
-    boxes = shapely.box(low[:, 0] - radius, low[:, 1] - radius,
-                        high[:, 0] + radius, high[:, 1] + radius)
+    boxes = shapely.box(
+        low[:, 0] - radius, low[:, 1] - radius, high[:, 0] + radius, high[:, 1] + radius
+    )
     chunk, building = prisms.tree.query(boxes)
     bounds = prisms.bounds[building]
-    dx = np.maximum.reduce([bounds[:, 0] - high[chunk, 0], low[chunk, 0] - bounds[:, 2],
-                            np.zeros(len(chunk))])
-    dy = np.maximum.reduce([bounds[:, 1] - high[chunk, 1], low[chunk, 1] - bounds[:, 3],
-                            np.zeros(len(chunk))])
+    dx = np.maximum.reduce(
+        [bounds[:, 0] - high[chunk, 0], low[chunk, 0] - bounds[:, 2], np.zeros(len(chunk))]
+    )
+    dy = np.maximum.reduce(
+        [bounds[:, 1] - high[chunk, 1], low[chunk, 1] - bounds[:, 3], np.zeros(len(chunk))]
+    )
     dz = np.maximum(low[chunk, 2] - prisms.heights_m[building], 0.0)
     lower = np.sqrt(dx * dx + dy * dy + dz * dz)
     order = np.argsort(lower, kind="stable")
@@ -220,8 +218,12 @@ def _least_clearance(
     while position < len(lower) and lower[position] < best:
         stop = min(position + batch, int(np.searchsorted(lower, best, side="left")))
         value, index = _pairs_bound(
-            dense, piece_length, starts[chunk[position:stop]], ends[chunk[position:stop]],
-            building[position:stop], prisms,
+            dense,
+            piece_length,
+            starts[chunk[position:stop]],
+            ends[chunk[position:stop]],
+            building[position:stop],
+            prisms,
         )
         if value < best:
             best, best_index = value, index
@@ -264,8 +266,7 @@ def _pairs_bound(
     dv_piece = np.minimum(dv[:-1][inner], dv[1:][inner])
     separate = dh_piece * dh_piece + dv_piece * dv_piece
     # A NaN must never pass for clearance: count it as touching.
-    candidates = np.nan_to_num(np.concatenate((squared, np.maximum(concave, separate))),
-                               nan=0.0)
+    candidates = np.nan_to_num(np.concatenate((squared, np.maximum(concave, separate))), nan=0.0)
     owners = np.concatenate((owner, piece_owner))
     k = int(np.argmin(candidates))
     return math.sqrt(max(float(candidates[k]), 0.0)), int(owners[k])

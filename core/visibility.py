@@ -50,8 +50,9 @@ def shortest_level_path(
 ) -> list[Point2] | None:
     """The shortest polyline from `start` to `goal` at `altitude_m` that enters no grown
     envelope (those in `skip` aside), or None when there is none or time runs out."""
-    nodes = _nodes(layer, start, goal, altitude_m, grow_m, hard_grow_m, top_margin_m,
-                   clearance_m, skip)
+    nodes = _nodes(
+        layer, start, goal, altitude_m, grow_m, hard_grow_m, top_margin_m, clearance_m, skip
+    )
     xy = np.asarray(nodes, dtype=float)
     blocked: set[tuple[int, int]] = set()
 
@@ -65,8 +66,7 @@ def shortest_level_path(
             # An end inside a grown ellipse (a node in a neighbour's margin): hold that
             # envelope to the hard margin only.
             hit = layer.first_segment_conflict(p0, p1, hard_grow_m, top_margin_m, skip=skip)
-        if hit is None and not (
-                skip and layer.exact_segment_conflict(p0, p1, skip, hard_grow_m)):
+        if hit is None and not (skip and layer.exact_segment_conflict(p0, p1, skip, hard_grow_m)):
             # (Envelopes the start or goal lies inside are skipped above: the edge is held
             # to their buildings' exact zones instead.)
             return True
@@ -97,8 +97,14 @@ def shortest_level_path(
     return [(float(xy[i, 0]), float(xy[i, 1])) for i in taut]
 
 
-def _lazy_astar(xy: np.ndarray, source: int, target: int, free: Callable[[int, int], bool],
-                deadline: float, max_pops: int | None) -> tuple[list[int] | None, bool]:
+def _lazy_astar(
+    xy: np.ndarray,
+    source: int,
+    target: int,
+    free: Callable[[int, int], bool],
+    deadline: float,
+    max_pops: int | None,
+) -> tuple[list[int] | None, bool]:
     """Lazy A* from node `source` to `target` (edges checked only when used). Returns the node
     path, or None and whether the search was exhausted (no path at all) rather than stopped
     by `max_pops` or the deadline."""
@@ -146,8 +152,15 @@ def _lazy_astar(xy: np.ndarray, source: int, target: int, free: Callable[[int, i
     return path, False
 
 
-def _reparent(v: int, xy: np.ndarray, g: np.ndarray, parent: np.ndarray, verified: np.ndarray,
-              closed: np.ndarray, free: object) -> None:
+def _reparent(
+    v: int,
+    xy: np.ndarray,
+    g: np.ndarray,
+    parent: np.ndarray,
+    verified: np.ndarray,
+    closed: np.ndarray,
+    free: object,
+) -> None:
     """Give node v the best closed predecessor whose edge is free, or drop it for now."""
     candidates = np.flatnonzero(closed)
     cost = g[candidates] + np.hypot(xy[candidates, 0] - xy[v, 0], xy[candidates, 1] - xy[v, 1])
@@ -162,9 +175,17 @@ def _reparent(v: int, xy: np.ndarray, g: np.ndarray, parent: np.ndarray, verifie
     parent[v] = -1
 
 
-def _nodes(layer: EnvelopeLayer, start: Point2, goal: Point2, altitude_m: float, grow_m: float,
-           hard_grow_m: float, top_margin_m: float, clearance_m: float,
-           skip: frozenset[int]) -> list[Point2]:
+def _nodes(
+    layer: EnvelopeLayer,
+    start: Point2,
+    goal: Point2,
+    altitude_m: float,
+    grow_m: float,
+    hard_grow_m: float,
+    top_margin_m: float,
+    clearance_m: float,
+    skip: frozenset[int],
+) -> list[Point2]:
     """Start, goal, then the free corners of polygons round the envelopes near the leg."""
     reach = max(CORRIDOR_MIN_M, CORRIDOR_SHARE * math.dist(start, goal))
     # Distance from each envelope's centre to the straight segment start-goal.
@@ -178,10 +199,14 @@ def _nodes(layer: EnvelopeLayer, start: Point2, goal: Point2, altitude_m: float,
     for e in np.flatnonzero(near).tolist():
         if e in skip:
             continue
-        ellipse = Ellipse(float(layer.cx[e]), float(layer.cy[e]),
-                          float(layer.a[e]) + grow_m + clearance_m,
-                          float(layer.b[e]) + grow_m + clearance_m,
-                          float(layer.cos[e]), float(layer.sin[e]))
+        ellipse = Ellipse(
+            float(layer.cx[e]),
+            float(layer.cy[e]),
+            float(layer.a[e]) + grow_m + clearance_m,
+            float(layer.b[e]) + grow_m + clearance_m,
+            float(layer.cos[e]),
+            float(layer.sin[e]),
+        )
         for corner in ellipse_polygon(ellipse, POLYGON_SIDES):
             if not layer.containing((*corner, altitude_m), hard_grow_m, top_margin_m):
                 nodes.append(corner)

@@ -52,7 +52,10 @@ def _wrap(angle: float) -> float:
 
 
 def fly_around_points(
-    ellipse: Ellipse, origin: tuple[float, float], target: tuple[float, float], side: int,
+    ellipse: Ellipse,
+    origin: tuple[float, float],
+    target: tuple[float, float],
+    side: int,
     max_corner_deg: float = 60.0,
 ) -> list[tuple[float, float]] | None:
     """Waypoints that take a straight path from `origin` to `target` around `ellipse` on one
@@ -127,8 +130,11 @@ def line_crossing(
 
 
 def polygon_fly_around(
-    hull: list[tuple[float, float]], origin: tuple[float, float], target: tuple[float, float],
-    side: int, min_turn_deg: float = 3.0,
+    hull: list[tuple[float, float]],
+    origin: tuple[float, float],
+    target: tuple[float, float],
+    side: int,
+    min_turn_deg: float = 3.0,
 ) -> list[tuple[float, float]] | None:
     """Waypoints that take a straight path from `origin` to `target` around a convex polygon
     (counter-clockwise vertices) on one side (+1: pass on the left, as in `fly_around_points`).
@@ -166,8 +172,9 @@ def polygon_fly_around(
     kept = [points[0]]
     for k in range(1, len(points) - 1):
         a, b, c = kept[-1], points[k], points[k + 1]
-        turn = abs(_wrap(math.atan2(c[1] - b[1], c[0] - b[0]) - math.atan2(b[1] - a[1],
-                                                                            b[0] - a[0])))
+        turn = abs(
+            _wrap(math.atan2(c[1] - b[1], c[0] - b[0]) - math.atan2(b[1] - a[1], b[0] - a[0]))
+        )
         if math.degrees(turn) >= min_turn_deg:
             kept.append(b)
     if len(points) > 1:
@@ -188,5 +195,9 @@ def ellipse_polygon(ellipse: Ellipse, sides: int = 8) -> list[tuple[float, float
     """Vertices (counter-clockwise) of a polygon circumscribing the ellipse: the image of a
     regular polygon circumscribing the unit circle."""
     radius = 1.0 / math.cos(math.pi / sides)
-    return [ellipse.from_unit(radius * math.cos(2 * math.pi * k / sides),
-                              radius * math.sin(2 * math.pi * k / sides)) for k in range(sides)]
+    return [
+        ellipse.from_unit(
+            radius * math.cos(2 * math.pi * k / sides), radius * math.sin(2 * math.pi * k / sides)
+        )
+        for k in range(sides)
+    ]

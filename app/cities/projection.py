@@ -56,10 +56,12 @@ class LocalProjection:
 
     def geometries_to_local(self, geometries: NDArray[np.object_]) -> NDArray[np.object_]:
         """Project a whole array of geometries with one pyproj call."""
-        return shapely.transform(geometries, self._forward_xy)
+        local: NDArray[np.object_] = shapely.transform(geometries, self._forward_xy)
+        return local
 
     def geometries_to_wgs84(self, geometries: NDArray[np.object_]) -> NDArray[np.object_]:
-        return shapely.transform(geometries, self._inverse_xy)
+        wgs84: NDArray[np.object_] = shapely.transform(geometries, self._inverse_xy)
+        return wgs84
 
     def _forward_xy(self, xy: FloatArray) -> FloatArray:
         x, y = self.to_local(xy[:, 0], xy[:, 1])

@@ -42,7 +42,7 @@ class UTCDateTime(TypeDecorator[datetime]):
     def process_result_value(self, value: Any, dialect: Dialect) -> datetime | None:
         if isinstance(value, datetime) and value.tzinfo is None:
             return value.replace(tzinfo=UTC)
-        return value
+        return value if isinstance(value, datetime) else None
 
 
 class Base(DeclarativeBase):

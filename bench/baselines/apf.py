@@ -42,8 +42,14 @@ MAX_STEPS = 20_000
 MARGIN_FACTOR = 0.8
 
 
-def apf(start: Sequence[float], goal: Sequence[float], index: ObstacleIndex, vehicle: Vehicle,
-        params: PlanningParams, budget_s: float) -> FloatArray | None:
+def apf(
+    start: Sequence[float],
+    goal: Sequence[float],
+    index: ObstacleIndex,
+    vehicle: Vehicle,
+    params: PlanningParams,
+    budget_s: float,
+) -> FloatArray | None:
     """Follow the field from the climb-out point to the glide point; smooth the trace."""
     deadline = time.perf_counter() + budget_s
     layer = index.layer(params.safety_distance_m)
@@ -86,8 +92,10 @@ def apf(start: Sequence[float], goal: Sequence[float], index: ObstacleIndex, veh
         candidate[:2] += STEP_M * direction / max(np.linalg.norm(direction), 1e-12)
         if not point_free(layer, candidate, grow, top):
             candidate = p.copy()  # pushed into an envelope: treat as a stall
-        stalled = (len(distances) > STALL_WINDOW
-                   and distances[-STALL_WINDOW] - remaining < STALL_PROGRESS_M)
+        stalled = (
+            len(distances) > STALL_WINDOW
+            and distances[-STALL_WINDOW] - remaining < STALL_PROGRESS_M
+        )
         if stalled or np.array_equal(candidate, p):
             if p[2] + CLIMB_M <= params.max_altitude_m:
                 candidate = p.copy()
@@ -108,5 +116,6 @@ def apf(start: Sequence[float], goal: Sequence[float], index: ObstacleIndex, veh
         return None
     # A trace that climbed reaches the (cruise-altitude) glide point on a descent, which the
     # string pulling spreads out and the Dubins fit keeps within the pitch limit.
-    return finish(start, goal, trace, layer, vehicle, params,
-                  (hard + 0.3 * vehicle.min_turn_radius_m, grow))
+    return finish(
+        start, goal, trace, layer, vehicle, params, (hard + 0.3 * vehicle.min_turn_radius_m, grow)
+    )

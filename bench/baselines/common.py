@@ -51,9 +51,15 @@ def climb_slope(vehicle: Vehicle) -> float:
     return math.tan(CLIMB_FRACTION * min(vehicle.max_climb_rad, vehicle.max_descent_rad))
 
 
-def air_ends(start: Sequence[float], goal: Sequence[float], altitude_m: float,
-             vehicle: Vehicle, layer: EnvelopeLayer | None = None, grow_m: float = 0.0,
-             top_m: float = 0.0) -> tuple[Point3, Point3]:
+def air_ends(
+    start: Sequence[float],
+    goal: Sequence[float],
+    altitude_m: float,
+    vehicle: Vehicle,
+    layer: EnvelopeLayer | None = None,
+    grow_m: float = 0.0,
+    top_m: float = 0.0,
+) -> tuple[Point3, Point3]:
     """Where a straight climb from `start` towards `goal` reaches `altitude_m`, and where the
     straight glide to `goal` must begin. Baselines plan between these two points. When `layer`
     is given and a slope would cross an envelope (grown by `grow_m`), that end climbs (or
@@ -69,17 +75,22 @@ def air_ends(start: Sequence[float], goal: Sequence[float], altitude_m: float,
     a = (sx + ux * run_up, sy + uy * run_up, altitude_m)
     b = (gx - ux * run_down, gy - uy * run_down, altitude_m)
     if layer is not None:
-        if not (point_free(layer, a, grow_m, top_m)
-                and segment_free(layer, (sx, sy, sz), a, grow_m, top_m)):
+        if not (
+            point_free(layer, a, grow_m, top_m)
+            and segment_free(layer, (sx, sy, sz), a, grow_m, top_m)
+        ):
             a = (sx, sy, altitude_m)
-        if not (point_free(layer, b, grow_m, top_m)
-                and segment_free(layer, b, (gx, gy, gz), grow_m, top_m)):
+        if not (
+            point_free(layer, b, grow_m, top_m)
+            and segment_free(layer, b, (gx, gy, gz), grow_m, top_m)
+        ):
             b = (gx, gy, altitude_m)
     return a, b
 
 
-def segment_free(layer: EnvelopeLayer, p0: Sequence[float], p1: Sequence[float],
-                 grow_m: float, top_m: float) -> bool:
+def segment_free(
+    layer: EnvelopeLayer, p0: Sequence[float], p1: Sequence[float], grow_m: float, top_m: float
+) -> bool:
     """True when the straight 3D segment enters no envelope grown by `grow_m` (tops by
     `top_m`)."""
     return layer.first_segment_conflict(p0, p1, grow_m, top_m) is None
@@ -89,8 +100,13 @@ def point_free(layer: EnvelopeLayer, p: Sequence[float], grow_m: float, top_m: f
     return not layer.containing(p, grow_m, top_m)
 
 
-def shortcut(points: Sequence[Point3], layer: EnvelopeLayer, grow_m: float, top_m: float,
-             lookahead: int = 200) -> list[Point3]:
+def shortcut(
+    points: Sequence[Point3],
+    layer: EnvelopeLayer,
+    grow_m: float,
+    top_m: float,
+    lookahead: int = 200,
+) -> list[Point3]:
     """Greedy string pulling: from each kept point jump to the farthest later point (within
     `lookahead`) the straight segment reaches freely. A consecutive pair is always kept, so the
     result is never worse than the input's own clearance. This is the usual post-processing of
@@ -130,8 +146,9 @@ def samples_clear(layer: EnvelopeLayer, samples: FloatArray, params: PlanningPar
     return layer.first_point_conflict(samples, hard, hard) is None
 
 
-def judge(samples: FloatArray | None, index: ObstacleIndex, vehicle: Vehicle,
-          params: PlanningParams) -> list[str]:
+def judge(
+    samples: FloatArray | None, index: ObstacleIndex, vehicle: Vehicle, params: PlanningParams
+) -> list[str]:
     """The independent verdict on a path: the verifier's list of broken limits (empty when
     the path is acceptable), or a single reason when there is no path."""
     if samples is None:
@@ -143,9 +160,15 @@ def judge(samples: FloatArray | None, index: ObstacleIndex, vehicle: Vehicle,
     return violations(report, vehicle, params)
 
 
-def finish(start: Sequence[float], goal: Sequence[float], cruise: Sequence[Point3],
-           layer: EnvelopeLayer, vehicle: Vehicle, params: PlanningParams,
-           grows: Sequence[float]) -> FloatArray | None:
+def finish(
+    start: Sequence[float],
+    goal: Sequence[float],
+    cruise: Sequence[Point3],
+    layer: EnvelopeLayer,
+    vehicle: Vehicle,
+    params: PlanningParams,
+    grows: Sequence[float],
+) -> FloatArray | None:
     """Make a raw cruise-band waypoint path flyable: shortcut it at each margin of `grows` in
     turn, add the climb-out from `start` and the glide to `goal` (never shortcut: that would
     leave the cruise band), fit Dubins paths, and keep the first result whose samples clear the

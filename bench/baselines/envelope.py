@@ -40,50 +40,91 @@ REFERENCE_MARGINS = (0.3, 0.8, 1.6)
 """Search margins in horizontal turning radii, as in the leg planner's schedule."""
 
 
-def _leg(start: Sequence[float], goal: Sequence[float], index: ObstacleIndex, vehicle: Vehicle,
-         params: PlanningParams, budget_s: float, strategy: str) -> FloatArray | None:
-    result = plan_leg(start, goal, index, vehicle, replace(params, time_budget_s=budget_s), 0.0,
-                      strategy=strategy)
+def _leg(
+    start: Sequence[float],
+    goal: Sequence[float],
+    index: ObstacleIndex,
+    vehicle: Vehicle,
+    params: PlanningParams,
+    budget_s: float,
+    strategy: str,
+) -> FloatArray | None:
+    result = plan_leg(
+        start, goal, index, vehicle, replace(params, time_budget_s=budget_s), 0.0, strategy=strategy
+    )
     return result.samples if isinstance(result, LegResult) else None
 
 
-def ours(start: Sequence[float], goal: Sequence[float], index: ObstacleIndex, vehicle: Vehicle,
-         params: PlanningParams, budget_s: float) -> FloatArray | None:
+def ours(
+    start: Sequence[float],
+    goal: Sequence[float],
+    index: ObstacleIndex,
+    vehicle: Vehicle,
+    params: PlanningParams,
+    budget_s: float,
+) -> FloatArray | None:
     """The project's planner (3DE-PP improved, energy-first search)."""
     return _leg(start, goal, index, vehicle, params, budget_s, "energy")
 
 
-def paper(start: Sequence[float], goal: Sequence[float], index: ObstacleIndex, vehicle: Vehicle,
-          params: PlanningParams, budget_s: float) -> FloatArray | None:
+def paper(
+    start: Sequence[float],
+    goal: Sequence[float],
+    index: ObstacleIndex,
+    vehicle: Vehicle,
+    params: PlanningParams,
+    budget_s: float,
+) -> FloatArray | None:
     """3DE-PP as the paper selects waypoints (depth-first, Algorithm 3)."""
     return _leg(start, goal, index, vehicle, params, budget_s, "paper")
 
 
-def tg3d(start: Sequence[float], goal: Sequence[float], index: ObstacleIndex, vehicle: Vehicle,
-         params: PlanningParams, budget_s: float) -> FloatArray | None:
+def tg3d(
+    start: Sequence[float],
+    goal: Sequence[float],
+    index: ObstacleIndex,
+    vehicle: Vehicle,
+    params: PlanningParams,
+    budget_s: float,
+) -> FloatArray | None:
     """3D tangent/target guidance: fly around only (see the module docstring)."""
-    return _leg(start, goal, index, vehicle, replace(params, allow_fly_over=False), budget_s,
-                "paper")
+    return _leg(
+        start, goal, index, vehicle, replace(params, allow_fly_over=False), budget_s, "paper"
+    )
 
 
-def _level_candidates(start: Sequence[float], goal: Sequence[float], index: ObstacleIndex,
-                      vehicle: Vehicle, params: PlanningParams, deadline: float
-                      ) -> list[FloatArray]:
+def _level_candidates(
+    start: Sequence[float],
+    goal: Sequence[float],
+    index: ObstacleIndex,
+    vehicle: Vehicle,
+    params: PlanningParams,
+    deadline: float,
+) -> list[FloatArray]:
     """Flyable, envelope-clear level paths at each altitude and margin."""
     layer = index.layer(params.safety_distance_m)
     hard = hard_margin(params)
     top = hard + TOP_MARGIN_M
     found: list[FloatArray] = []
-    altitudes = np.arange(params.cruise_altitude_m, params.max_altitude_m + 1e-9,
-                          REFERENCE_STEP_M)
+    altitudes = np.arange(params.cruise_altitude_m, params.max_altitude_m + 1e-9, REFERENCE_STEP_M)
     for altitude in altitudes.tolist():
         for factor in REFERENCE_MARGINS:
             if time.perf_counter() > deadline:
                 return found
             grow = hard + factor * vehicle.min_turn_radius_m
             a, b = air_ends(start, goal, altitude, vehicle, layer, grow, top)
-            path = shortest_level_path(layer, (a[0], a[1]), (b[0], b[1]), altitude, grow, hard,
-                                       top, 1.0, frozenset(), deadline)
+            path = shortest_level_path(
+                layer,
+                (a[0], a[1]),
+                (b[0], b[1]),
+                altitude,
+                grow,
+                hard,
+                top,
+                1.0,
+                frozenset(),
+                deadline,
+            )
             if path is None:
                 continue
             level = [(x, y, altitude) for x, y in path]
@@ -94,8 +135,14 @@ def _level_candidates(start: Sequence[float], goal: Sequence[float], index: Obst
     return found
 
 
-def reference(start: Sequence[float], goal: Sequence[float], index: ObstacleIndex,
-              vehicle: Vehicle, params: PlanningParams, budget_s: float) -> FloatArray | None:
+def reference(
+    start: Sequence[float],
+    goal: Sequence[float],
+    index: ObstacleIndex,
+    vehicle: Vehicle,
+    params: PlanningParams,
+    budget_s: float,
+) -> FloatArray | None:
     """Best verified energy among the level visibility-graph paths and ours."""
     deadline = time.perf_counter() + budget_s
     candidates = _level_candidates(start, goal, index, vehicle, params, deadline)

@@ -56,8 +56,15 @@ except ImportError:  # pragma: no cover
     HAVE_OMPL = False
 
 
-def _plan(start: Sequence[float], goal: Sequence[float], index: ObstacleIndex, vehicle: Vehicle,
-          params: PlanningParams, budget_s: float, planner: str) -> FloatArray | None:
+def _plan(
+    start: Sequence[float],
+    goal: Sequence[float],
+    index: ObstacleIndex,
+    vehicle: Vehicle,
+    params: PlanningParams,
+    budget_s: float,
+    planner: str,
+) -> FloatArray | None:
     if not HAVE_OMPL:
         return None
     layer = index.layer(params.safety_distance_m)
@@ -65,15 +72,15 @@ def _plan(start: Sequence[float], goal: Sequence[float], index: ObstacleIndex, v
     grow = hard + 0.5 * CHECK_SPACING_M
     top = hard + TOP_MARGIN_M + 0.5 * CHECK_SPACING_M
     pitch = min(vehicle.max_climb_rad, vehicle.max_descent_rad)  # Vana: symmetric only
-    space = ob.VanaStateSpace(RADIUS_FACTOR * max(vehicle.min_turn_radius_m,
-                                                  vehicle.min_vertical_radius_m), pitch)
+    space = ob.VanaStateSpace(
+        RADIUS_FACTOR * max(vehicle.min_turn_radius_m, vehicle.min_vertical_radius_m), pitch
+    )
     bounds = ob.RealVectorBounds(3)
     lo_x = min(start[0], goal[0]) - MAP_PAD_M
     hi_x = max(start[0], goal[0]) + MAP_PAD_M
     lo_y = min(start[1], goal[1]) - MAP_PAD_M
     hi_y = max(start[1], goal[1]) + MAP_PAD_M
-    for axis, (lo, hi) in enumerate(((lo_x, hi_x), (lo_y, hi_y),
-                                     (0.0, params.max_altitude_m))):
+    for axis, (lo, hi) in enumerate(((lo_x, hi_x), (lo_y, hi_y), (0.0, params.max_altitude_m))):
         bounds.setLow(axis, float(lo))
         bounds.setHigh(axis, float(hi))
     space.setBounds(bounds)
@@ -85,8 +92,10 @@ def _plan(start: Sequence[float], goal: Sequence[float], index: ObstacleIndex, v
     def valid(state: object) -> bool:
         x, y, z = state[0], state[1], state[2]  # type: ignore[index]
         # The cruise band (see bench.baselines.common), reached on the climb-out slope.
-        floor = min(cruise, slope * math.hypot(x - sx, y - sy),
-                    slope * math.hypot(x - gx, y - gy)) - 1.0
+        floor = (
+            min(cruise, slope * math.hypot(x - sx, y - sy), slope * math.hypot(x - gx, y - gy))
+            - 1.0
+        )
         if z < floor or z > params.max_altitude_m - hard:
             return False
         return not layer.containing((x, y, z), grow, top)
@@ -130,13 +139,25 @@ def _resample(points: FloatArray, step_m: float) -> FloatArray:
     return np.column_stack([np.interp(t, along, points[:, k]) for k in range(3)])
 
 
-def rrtstar(start: Sequence[float], goal: Sequence[float], index: ObstacleIndex,
-            vehicle: Vehicle, params: PlanningParams, budget_s: float) -> FloatArray | None:
+def rrtstar(
+    start: Sequence[float],
+    goal: Sequence[float],
+    index: ObstacleIndex,
+    vehicle: Vehicle,
+    params: PlanningParams,
+    budget_s: float,
+) -> FloatArray | None:
     """OMPL RRT* on the Vana space, path-length objective, for the whole budget."""
     return _plan(start, goal, index, vehicle, params, budget_s, "rrtstar")
 
 
-def rrtconnect(start: Sequence[float], goal: Sequence[float], index: ObstacleIndex,
-               vehicle: Vehicle, params: PlanningParams, budget_s: float) -> FloatArray | None:
+def rrtconnect(
+    start: Sequence[float],
+    goal: Sequence[float],
+    index: ObstacleIndex,
+    vehicle: Vehicle,
+    params: PlanningParams,
+    budget_s: float,
+) -> FloatArray | None:
     """OMPL RRTConnect on the Vana space: the first path found, not simplified."""
     return _plan(start, goal, index, vehicle, params, budget_s, "rrtconnect")

@@ -40,8 +40,14 @@ MARGIN_FACTOR = 0.8
 """Search margin in horizontal turning radii: room for the Dubins rounding afterwards."""
 
 
-def sas(start: Sequence[float], goal: Sequence[float], index: ObstacleIndex, vehicle: Vehicle,
-        params: PlanningParams, budget_s: float) -> FloatArray | None:
+def sas(
+    start: Sequence[float],
+    goal: Sequence[float],
+    index: ObstacleIndex,
+    vehicle: Vehicle,
+    params: PlanningParams,
+    budget_s: float,
+) -> FloatArray | None:
     """Sparse A* over the lattice, smoothed; None when no path is found within the budget."""
     deadline = time.perf_counter() + budget_s
     layer = index.layer(params.safety_distance_m)
@@ -52,8 +58,10 @@ def sas(start: Sequence[float], goal: Sequence[float], index: ObstacleIndex, veh
     a, b = air_ends(start, goal, cruise, vehicle, layer, grow, top)
     rates = energy_rates(vehicle, 0.0)
     levels = max(0, math.floor((ceiling - cruise) / LEVEL_STEP_M + 1e-9))
-    moves = [(math.cos(k * 2 * math.pi / HEADINGS), math.sin(k * 2 * math.pi / HEADINGS))
-             for k in range(HEADINGS)]
+    moves = [
+        (math.cos(k * 2 * math.pi / HEADINGS), math.sin(k * 2 * math.pi / HEADINGS))
+        for k in range(HEADINGS)
+    ]
     # On diagonals, move one cell in each axis so the lattice stays a lattice.
     offsets = [(round(dx), round(dy)) for dx, dy in moves]
 
@@ -67,8 +75,7 @@ def sas(start: Sequence[float], goal: Sequence[float], index: ObstacleIndex, veh
     first_heading %= HEADINGS
     start_key = (0, 0, 0, first_heading)
     g_cost = {start_key: 0.0}
-    parent: dict[tuple[int, int, int, int], tuple[int, int, int, int] | None] = {
-        start_key: None}
+    parent: dict[tuple[int, int, int, int], tuple[int, int, int, int] | None] = {start_key: None}
     open_heap = [(h(a), 0.0, start_key)]
     reach = STEP_M * 1.5
     goal_key: tuple[int, int, int, int] | None = None
@@ -82,8 +89,7 @@ def sas(start: Sequence[float], goal: Sequence[float], index: ObstacleIndex, veh
             continue
         i, j, k, heading = key
         p = position(i, j, k)
-        if (math.hypot(b[0] - p[0], b[1] - p[1]) <= reach
-                and segment_free(layer, p, b, grow, top)):
+        if math.hypot(b[0] - p[0], b[1] - p[1]) <= reach and segment_free(layer, p, b, grow, top):
             goal_key = key
             break
         for turn in (-1, 0, 1):
@@ -98,8 +104,7 @@ def sas(start: Sequence[float], goal: Sequence[float], index: ObstacleIndex, veh
                 cost = g + rates.segment_wh(math.hypot(q[0] - p[0], q[1] - p[1]), q[2] - p[2])
                 if cost >= g_cost.get(nkey, math.inf):
                     continue
-                if not point_free(layer, q, grow, top) or not segment_free(layer, p, q, grow,
-                                                                           top):
+                if not point_free(layer, q, grow, top) or not segment_free(layer, p, q, grow, top):
                     continue
                 g_cost[nkey] = cost
                 parent[nkey] = key
@@ -112,5 +117,6 @@ def sas(start: Sequence[float], goal: Sequence[float], index: ObstacleIndex, veh
         chain.append(position(*node[:3]))
         node = parent[node]
     chain.reverse()
-    return finish(start, goal, chain, layer, vehicle, params,
-                  (hard + 0.3 * vehicle.min_turn_radius_m, grow))
+    return finish(
+        start, goal, chain, layer, vehicle, params, (hard + 0.3 * vehicle.min_turn_radius_m, grow)
+    )

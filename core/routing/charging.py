@@ -131,13 +131,14 @@ def insert_stations(
         parents = np.concatenate(
             (
                 np.stack(
-                    (np.flatnonzero(ok_direct), np.full(ok_direct.sum(), -1),
-                     np.full(ok_direct.sum(), -1)),
+                    (
+                        np.flatnonzero(ok_direct),
+                        np.full(ok_direct.sum(), -1),
+                        np.full(ok_direct.sum(), -1),
+                    ),
                     axis=1,
                 ),
-                np.stack(
-                    (via_best // len(q), via_best % len(q), np.flatnonzero(ok_via)), axis=1
-                ),
+                np.stack((via_best // len(q), via_best % len(q), np.flatnonzero(ok_via)), axis=1),
             )
         )
         if len(r_all) == 0:

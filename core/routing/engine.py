@@ -30,7 +30,9 @@ _PYVRP_SHARE = 0.7
 
 
 def solve(
-    problem: RoutingProblem, method: str = DEFAULT_METHOD, time_budget_s: float = 5.0,
+    problem: RoutingProblem,
+    method: str = DEFAULT_METHOD,
+    time_budget_s: float = 5.0,
     seed: int = 0,
 ) -> EngineSolution:
     """Serve every servable customer in battery- and capacity-feasible routes."""
@@ -94,4 +96,3 @@ def _polish(
 
 def _customers_of(problem: RoutingProblem, route: Route) -> list[int]:
     return [node for node in route if 1 <= node <= problem.num_customers]
-

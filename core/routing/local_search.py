@@ -134,8 +134,9 @@ class RouteSearch:
                     break
                 for v in near[u]:
                     ru, rv = where[u], where[v]
-                    for new_u, new_v in self._moves(routes[ru].order, routes[rv].order,
-                                                    u, v, ru == rv):
+                    for new_u, new_v in self._moves(
+                        routes[ru].order, routes[rv].order, u, v, ru == rv
+                    ):
                         if self._try(routes, ru, rv, new_u, new_v):
                             improved = True
                             where = {c: i for i, r in enumerate(routes) for c in r.order}
@@ -145,8 +146,9 @@ class RouteSearch:
                     break
         return routes
 
-    def _try(self, routes: list[_Priced], ru: int, rv: int, new_u: Order,
-             new_v: Order | None) -> bool:
+    def _try(
+        self, routes: list[_Priced], ru: int, rv: int, new_u: Order, new_v: Order | None
+    ) -> bool:
         """Apply the move if it lowers the true cost; `new_v` is None for intra-route moves."""
         p = self.problem
         old = routes[ru].cost + (0.0 if new_v is None else routes[rv].cost)
@@ -173,8 +175,9 @@ class RouteSearch:
         routes[:] = keep + replaced
         return True
 
-    def _moves(self, ou: Order, ov: Order, u: int, v: int,
-               same: bool) -> Iterator[tuple[Order, Order | None]]:
+    def _moves(
+        self, ou: Order, ov: Order, u: int, v: int, same: bool
+    ) -> Iterator[tuple[Order, Order | None]]:
         """Candidate orders making u and v adjacent: (new order of u's route, of v's route)."""
         i, j = ou.index(u), ov.index(v)
         if same:

@@ -37,11 +37,11 @@ from core.routing.charging import insert_stations
 from core.routing.engine import solve, split_feasible
 from core.routing.estimate import estimate_matrices
 from core.routing.problem import RoutingProblem
+from core.routing.reach import UNREACHABLE
 from core.routing.solution import Route
 from core.routing.types import (
     IN_SAFETY_ZONE,
     NO_LEG,
-    UNREACHABLE,
     DeliveryJob,
     DeliveryPlan,
     RoutingOptions,
@@ -51,8 +51,9 @@ from core.routing.types import (
 )
 
 Point3 = tuple[float, float, float]
-LegPlanner = Callable[[Point3, Point3, ObstacleIndex, Vehicle, PlanningParams, float],
-                      LegResult | LegFailure]
+LegPlanner = Callable[
+    [Point3, Point3, ObstacleIndex, Vehicle, PlanningParams, float], LegResult | LegFailure
+]
 
 _SEQUENCING_SHARE = 0.4
 _SEQUENCING_BASE_S = 0.3
@@ -93,16 +94,28 @@ def plan_deliveries(
 
 
 class _Planner:
-    def __init__(self, job: DeliveryJob, obstacles: ObstacleIndex, vehicle: Vehicle,
-                 params: PlanningParams, options: RoutingOptions, leg_planner: LegPlanner,
-                 limit: float) -> None:
+    def __init__(
+        self,
+        job: DeliveryJob,
+        obstacles: ObstacleIndex,
+        vehicle: Vehicle,
+        params: PlanningParams,
+        options: RoutingOptions,
+        leg_planner: LegPlanner,
+        limit: float,
+    ) -> None:
         self.job, self.obstacles, self.vehicle, self.params = job, obstacles, vehicle, params
         self.options, self.leg_planner, self.limit = options, leg_planner, limit
         self.deadline = time.monotonic() + options.time_budget_s
         self.num_customers = len(job.customers)
         self.xy = np.array(
-            [(job.depot_x_m, job.depot_y_m), *((c.x_m, c.y_m) for c in job.customers),
-             *((s.x_m, s.y_m) for s in job.stations)], dtype=float).reshape(-1, 2)
+            [
+                (job.depot_x_m, job.depot_y_m),
+                *((c.x_m, c.y_m) for c in job.customers),
+                *((s.x_m, s.y_m) for s in job.stations),
+            ],
+            dtype=float,
+        ).reshape(-1, 2)
         self.fixed, self.per_kg = estimate_matrices(self.xy, vehicle, params)
         self.legs: dict[tuple[int, int, float], LegResult | LegFailure] = {}
         self.flown_between: dict[tuple[int, int], LegResult | LegFailure] = {}
@@ -152,11 +165,15 @@ class _Planner:
         walled in: drop it rather than let the repair try every other neighbour."""
         if not 1 <= node <= self.num_customers or any(node in arc for arc in self.flown):
             return
-        failed = {(i, j) for (i, j, _), leg in self.legs.items()
-                  if node in (i, j) and isinstance(leg, LegFailure)}
+        failed = {
+            (i, j)
+            for (i, j, _), leg in self.legs.items()
+            if node in (i, j) and isinstance(leg, LegFailure)
+        }
         if len(failed) >= _WALLED_AFTER:
-            self._drop(node, NO_LEG, f"no leg to or from it could be planned from "
-                       f"{len(failed)} places")
+            self._drop(
+                node, NO_LEG, f"no leg to or from it could be planned from {len(failed)} places"
+            )
 
     def _zone_node(self, i: int, j: int, leg: LegFailure) -> int | None:
         if leg.reason == FailureReason.START_IN_SAFETY_ZONE:
@@ -181,13 +198,19 @@ class _Planner:
                 # Every term of the energy formula is proportional to the mass on board, so
                 # the best path between two stops does not depend on the payload: fly the
                 # same one and only weigh it again.
-                leg: LegResult | LegFailure = flown if isinstance(flown, LegFailure) else replace(
-                    flown, energy_wh=path_energy_wh(flown.samples, self.vehicle, carried))
+                leg: LegResult | LegFailure = (
+                    flown
+                    if isinstance(flown, LegFailure)
+                    else replace(
+                        flown, energy_wh=path_energy_wh(flown.samples, self.vehicle, carried)
+                    )
+                )
             else:
                 start = (float(self.xy[i, 0]), float(self.xy[i, 1]), 0.0)
                 goal = (float(self.xy[j, 0]), float(self.xy[j, 1]), 0.0)
-                leg = self.leg_planner(start, goal, self.obstacles, self.vehicle, self.params,
-                                       carried)
+                leg = self.leg_planner(
+                    start, goal, self.obstacles, self.vehicle, self.params, carried
+                )
                 self.flown_between[(i, j)] = leg
             self.legs[key] = leg
             self.learn(i, j, payload, leg)
@@ -213,8 +236,10 @@ class _Planner:
 
     # -- the loop ----------------------------------------------------------------------
     def run(self) -> DeliveryPlan:
-        budget = min(_SEQUENCING_SHARE * self.options.time_budget_s,
-                     _SEQUENCING_BASE_S + _SEQUENCING_PER_CUSTOMER_S * self.num_customers)
+        budget = min(
+            _SEQUENCING_SHARE * self.options.time_budget_s,
+            _SEQUENCING_BASE_S + _SEQUENCING_PER_CUSTOMER_S * self.num_customers,
+        )
         first = solve(self.problem(), self.options.method, budget, self.options.seed)
         for item in first.unserved:
             self._drop(item.node, item.reason, item.message)
@@ -248,16 +273,24 @@ class _Planner:
                         settled = False
                     routes.append(segment)
         return routes, settled and not any(
-            c in self.unserved for r in routes for c in _customers(r, self.num_customers))
+            c in self.unserved for r in routes for c in _customers(r, self.num_customers)
+        )
 
     def _unreachable(self, node: int) -> None:
-        failed = [leg for (i, j, _), leg in self.legs.items()
-                  if node in (i, j) and isinstance(leg, LegFailure)]
+        failed = [
+            leg
+            for (i, j, _), leg in self.legs.items()
+            if node in (i, j) and isinstance(leg, LegFailure)
+        ]
         if failed:
             self._drop(node, NO_LEG, f"no leg could be planned: {failed[0].message}")
         else:
-            self._drop(node, UNREACHABLE, "no route from the depot and back, even via "
-                       f"charging stations, stays within {self.limit:g} Wh on real legs")
+            self._drop(
+                node,
+                UNREACHABLE,
+                "no route from the depot and back, even via "
+                f"charging stations, stays within {self.limit:g} Wh on real legs",
+            )
 
     def _plan(self, routes: list[Route]) -> DeliveryPlan:
         problem = self.problem()
@@ -302,9 +335,15 @@ class _Planner:
             kind, ident = "customer", self.job.customers[node - 1].id
         else:
             kind, ident = "station", self.job.stations[node - 1 - self.num_customers].id
-        return Stop(kind=kind, id=ident, x_m=float(self.xy[node, 0]),
-                    y_m=float(self.xy[node, 1]), arrival_s=clock,
-                    energy_since_charge_wh=used, payload_on_board_kg=payload)
+        return Stop(
+            kind=kind,
+            id=ident,
+            x_m=float(self.xy[node, 0]),
+            y_m=float(self.xy[node, 1]),
+            arrival_s=clock,
+            energy_since_charge_wh=used,
+            payload_on_board_kg=payload,
+        )
 
 
 def _customers(route: Route | list[int], num_customers: int) -> list[int]:

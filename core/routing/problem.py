@@ -59,7 +59,7 @@ class RoutingProblem:
 
     @property
     def num_nodes(self) -> int:
-        return self.cost.shape[0]
+        return int(self.cost.shape[0])
 
     @property
     def customers(self) -> range:

@@ -47,8 +47,9 @@ def cvrp_routes(
         groups=[],
         shipments=[],
     )
-    result = pyvrp.solve(data, stop=MaxRuntime(max(time_s, 0.01)), seed=seed,
-                         collect_stats=False, display=False)
+    result = pyvrp.solve(
+        data, stop=MaxRuntime(max(time_s, 0.01)), seed=seed, collect_stats=False, display=False
+    )
     return [
         [nodes[1 + activity.idx] for activity in route if activity.is_client()]
         for route in result.best.routes()

@@ -65,8 +65,13 @@ def greedy_stations(problem: RoutingProblem, order: list[int]) -> Route | None:
         load = float(loads[k])
         after = load - float(problem.demand[node])
 
-        def fits(start: int, start_used: float, node: int = node, load: float = load,
-                 after: float = after) -> bool:
+        def fits(
+            start: int,
+            start_used: float,
+            node: int = node,
+            load: float = load,
+            after: float = after,
+        ) -> bool:
             arrive = start_used + problem.arc_energy_wh(start, node, load)
             if node == 0:
                 return arrive <= limit
@@ -79,7 +84,8 @@ def greedy_stations(problem: RoutingProblem, order: list[int]) -> Route | None:
             )
             detour = problem.cost[prev, q] + problem.cost[q, node]
             options = [
-                (float(detour[i]), int(q[i])) for i in range(len(q))
+                (float(detour[i]), int(q[i]))
+                for i in range(len(q))
                 if reach[i] <= limit and int(q[i]) != prev and fits(int(q[i]), 0.0)
             ]
             if not options:

@@ -72,8 +72,9 @@ def route_violations(problem: RoutingProblem, route: Route) -> list[str]:
 def solution_violations(problem: RoutingProblem, solution: EngineSolution) -> list[str]:
     """Route violations plus customers missing, served twice, or both served and unserved."""
     found = [v for route in solution.routes for v in route_violations(problem, route)]
-    served = [node for route in solution.routes for node in route
-              if 1 <= node <= problem.num_customers]
+    served = [
+        node for route in solution.routes for node in route if 1 <= node <= problem.num_customers
+    ]
     unserved = [item.node for item in solution.unserved]
     seen = served + unserved
     if sorted(seen) != list(problem.customers):

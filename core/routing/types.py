@@ -107,9 +107,13 @@ class Stop:
 
     def __post_init__(self) -> None:
         _require(self.kind in STOP_KINDS, f"kind must be one of {STOP_KINDS}")
-        _finite(x_m=self.x_m, y_m=self.y_m, arrival_s=self.arrival_s,
-                energy_since_charge_wh=self.energy_since_charge_wh,
-                payload_on_board_kg=self.payload_on_board_kg)
+        _finite(
+            x_m=self.x_m,
+            y_m=self.y_m,
+            arrival_s=self.arrival_s,
+            energy_since_charge_wh=self.energy_since_charge_wh,
+            payload_on_board_kg=self.payload_on_board_kg,
+        )
         _require(self.arrival_s >= 0, "arrival_s must be >= 0")
         _require(self.energy_since_charge_wh >= 0, "energy_since_charge_wh must be >= 0")
         _require(self.payload_on_board_kg >= 0, "payload_on_board_kg must be >= 0")
@@ -124,10 +128,14 @@ class Trip:
 
     def __post_init__(self) -> None:
         _require(len(self.stops) >= 2, "a trip has at least two stops")
-        _require(self.stops[0].kind == "depot" and self.stops[-1].kind == "depot",
-                 "a trip starts and ends at the depot")
-        _require(all(s.kind != "depot" for s in self.stops[1:-1]),
-                 "a trip passes the depot only at its ends")
+        _require(
+            self.stops[0].kind == "depot" and self.stops[-1].kind == "depot",
+            "a trip starts and ends at the depot",
+        )
+        _require(
+            all(s.kind != "depot" for s in self.stops[1:-1]),
+            "a trip passes the depot only at its ends",
+        )
         _require(len(self.legs) == len(self.stops) - 1, "one leg between consecutive stops")
 
 
@@ -155,8 +163,13 @@ class DeliveryPlan:
     charging_stops: int
 
     def __post_init__(self) -> None:
-        _finite(total_energy_wh=self.total_energy_wh, total_distance_m=self.total_distance_m,
-                total_duration_s=self.total_duration_s)
-        _require(min(self.total_energy_wh, self.total_distance_m, self.total_duration_s) >= 0,
-                 "totals must be >= 0")
+        _finite(
+            total_energy_wh=self.total_energy_wh,
+            total_distance_m=self.total_distance_m,
+            total_duration_s=self.total_duration_s,
+        )
+        _require(
+            min(self.total_energy_wh, self.total_distance_m, self.total_duration_s) >= 0,
+            "totals must be >= 0",
+        )
         _require(self.charging_stops >= 0, "charging_stops must be >= 0")

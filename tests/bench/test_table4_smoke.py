@@ -19,8 +19,7 @@ from core.obstacles import ObstacleIndex
 from core.scenarios import table3_instance
 
 
-def test_quick_run_writes_verified_rows(tmp_path: Path, monkeypatch: pytest.MonkeyPatch
-                                        ) -> None:
+def test_quick_run_writes_verified_rows(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     runs: list[table4.Run] = []
     original = table4._run
 
@@ -30,14 +29,37 @@ def test_quick_run_writes_verified_rows(tmp_path: Path, monkeypatch: pytest.Monk
         return run
 
     monkeypatch.setattr(table4, "_run", keep)
-    assert table4.main(["--quick", "--instances", "E1", "--rrt-budgets", "0.3",
-                        "--reference-budget", "5", "--out", str(tmp_path), "--no-plots"]) == 0
+    assert (
+        table4.main(
+            [
+                "--quick",
+                "--instances",
+                "E1",
+                "--rrt-budgets",
+                "0.3",
+                "--reference-budget",
+                "5",
+                "--out",
+                str(tmp_path),
+                "--no-plots",
+            ]
+        )
+        == 0
+    )
 
     with (tmp_path / "table4.csv").open() as handle:
         rows = list(csv.DictReader(handle))
     assert tuple(rows[0].keys()) == table4.CSV_COLUMNS
-    assert {r["algorithm"] for r in rows} >= {"ours", "paper", "tg3d", "sas", "apf",
-                                              "rrtconnect", "rrtstar_0.3s", "reference"}
+    assert {r["algorithm"] for r in rows} >= {
+        "ours",
+        "paper",
+        "tg3d",
+        "sas",
+        "apf",
+        "rrtconnect",
+        "rrtstar_0.3s",
+        "reference",
+    }
 
     scenario = table3_instance("E1", 0)
     index = ObstacleIndex(scenario.buildings)

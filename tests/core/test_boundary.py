@@ -8,9 +8,22 @@ from pathlib import Path
 
 CORE = Path(__file__).resolve().parents[2] / "core"
 FORBIDDEN_MODULES = {
-    "fastapi", "starlette", "sqlalchemy", "alembic", "pydantic", "pydantic_settings",
-    "uvicorn", "psycopg", "prometheus_client", "app", "os", "pathlib", "io", "shutil",
-    "requests", "httpx",
+    "fastapi",
+    "starlette",
+    "sqlalchemy",
+    "alembic",
+    "pydantic",
+    "pydantic_settings",
+    "uvicorn",
+    "psycopg",
+    "prometheus_client",
+    "app",
+    "os",
+    "pathlib",
+    "io",
+    "shutil",
+    "requests",
+    "httpx",
 }
 FORBIDDEN_CALLS = {"open"}
 

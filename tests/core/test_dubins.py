@@ -28,8 +28,9 @@ PI = math.pi
 SETTINGS = settings(max_examples=150, derandomize=True, deadline=None)
 
 
-def _integrate(start: tuple[float, float, float], word: str, lengths: tuple[float, ...],
-               r: float) -> tuple[float, float, float]:
+def _integrate(
+    start: tuple[float, float, float], word: str, lengths: tuple[float, ...], r: float
+) -> tuple[float, float, float]:
     """Fly the segments with small Euler-free steps (exact arcs), independently of the solver."""
     x, y, h = start
     for kind, length in zip(word, lengths, strict=True):
@@ -59,8 +60,12 @@ HAND_CASES = [
     # U-turn onto the start's left circle: half a left circle; RSR loops round the right circles
     ((0, 0, 0), (0, 2, PI), 1.0, {"LSL": PI, "RSR": 3 * PI + 4}),
     # quarter turn on the left circle; RSR: two 7/4 turns joined by 2 sqrt 2
-    ((0, 0, 0), (1, 1, PI / 2), 1.0,
-     {"LSL": PI / 2, "LSR": PI / 2, "RSL": PI / 2, "RSR": 7 * PI / 2 + 2 * math.sqrt(2)}),
+    (
+        (0, 0, 0),
+        (1, 1, PI / 2),
+        1.0,
+        {"LSL": PI / 2, "LSR": PI / 2, "RSL": PI / 2, "RSR": 7 * PI / 2 + 2 * math.sqrt(2)},
+    ),
     # end circles 2r apart: the middle circle makes an equilateral triangle with them,
     # arcs pi/6 + pi/3 + pi/6 (the other middle circle gives 10 pi / 3)
     ((0, 0, 0), (2, 0, 0), 1.0, {"LRL": 2 * PI / 3, "RLR": 2 * PI / 3}),
@@ -101,8 +106,14 @@ turn = st.floats(0.0, 2 * PI - 1e-3)
 
 
 @SETTINGS
-@given(start=pose, word=st.sampled_from(WORDS), a=turn, b=st.floats(0.0, 30.0), c=turn,
-       r=st.floats(0.5, 5.0))
+@given(
+    start=pose,
+    word=st.sampled_from(WORDS),
+    a=turn,
+    b=st.floats(0.0, 30.0),
+    c=turn,
+    r=st.floats(0.5, 5.0),
+)
 def test_planar_words_by_forward_integration(start, word, a, b, c, r) -> None:
     """Fly a random path of the word; the word's solver must find one at most as long (equal
     for CSC, which is unique given its turn directions), whose segments reach the goal."""
@@ -148,8 +159,9 @@ def test_planar_shortest_matches_ompl() -> None:
         s.setYaw(a[2])
         g.setXY(b[0], b[1])
         g.setYaw(b[2])
-        assert dubins_shortest(a, b, r)[0] == pytest.approx(space.distance(s, g), rel=1e-9,
-                                                             abs=1e-9)
+        assert dubins_shortest(a, b, r)[0] == pytest.approx(
+            space.distance(s, g), rel=1e-9, abs=1e-9
+        )
 
 
 # --- 3D against OMPL -----------------------------------------------------------------------------
@@ -169,8 +181,9 @@ def _ompl_vana(rho: float, pitch: float):  # type: ignore[no-untyped-def]
     return space, state
 
 
-def _ompl_style(a: Configuration, b: Configuration, rho: float, pitch: float,
-                tol: float) -> float | None:
+def _ompl_style(
+    a: Configuration, b: Configuration, rho: float, pitch: float, tol: float
+) -> float | None:
     """OMPL's VanaStateSpace rebuilt from this module's parts: coupled radii
     1/r_h^2 + 1/r_v^2 = 1/rho^2, only the shortest vertical word is tried, the radius starts at
     2 rho and doubles, then a local step search refines it."""
@@ -214,8 +227,13 @@ def _ompl_style(a: Configuration, b: Configuration, rho: float, pitch: float,
 
 def _random_configs(rng: random.Random, lo: float, hi: float) -> tuple[Configuration, ...]:
     return tuple(
-        Configuration(rng.uniform(-100, 100), rng.uniform(-100, 100), rng.uniform(0, 100),
-                      rng.uniform(-PI, PI), rng.uniform(-lo, hi))
+        Configuration(
+            rng.uniform(-100, 100),
+            rng.uniform(-100, 100),
+            rng.uniform(0, 100),
+            rng.uniform(-PI, PI),
+            rng.uniform(-lo, hi),
+        )
         for _ in range(2)
     )
 
@@ -247,16 +265,19 @@ def test_3d_level_matches_ompl_vana_and_planar() -> None:
     space, state = _ompl_vana(rho, pitch)
     rng = random.Random(5)
     for _ in range(200):
-        a = Configuration(rng.uniform(-100, 100), rng.uniform(-100, 100), 50.0,
-                          rng.uniform(-PI, PI), 0.0)
-        b = Configuration(rng.uniform(-100, 100), rng.uniform(-100, 100), 50.0,
-                          rng.uniform(-PI, PI), 0.0)
+        a = Configuration(
+            rng.uniform(-100, 100), rng.uniform(-100, 100), 50.0, rng.uniform(-PI, PI), 0.0
+        )
+        b = Configuration(
+            rng.uniform(-100, 100), rng.uniform(-100, 100), 50.0, rng.uniform(-PI, PI), 0.0
+        )
         planar = dubins_shortest((a.x, a.y, a.heading_rad), (b.x, b.y, b.heading_rad), rho)[0]
         assert dubins_length_3d(a, b, rho, rho, pitch, pitch) == pytest.approx(planar)
         # OMPL's horizontal radius is at least 2 rho: compare with the planar length there
         path = space.getPath(state(a), state(b))
-        planar_ompl = dubins_shortest((a.x, a.y, a.heading_rad), (b.x, b.y, b.heading_rad),
-                                      path.horizontalRadius_)[0]
+        planar_ompl = dubins_shortest(
+            (a.x, a.y, a.heading_rad), (b.x, b.y, b.heading_rad), path.horizontalRadius_
+        )[0]
         assert path.length() == pytest.approx(planar_ompl, rel=1e-6)
 
 
@@ -274,8 +295,16 @@ def _menger(p: np.ndarray) -> np.ndarray:
     return np.where(ok, 2 * area2 / np.where(ok, a * b * c, 1.0), 0.0)
 
 
-def check_path(path: DubinsPath3D, start: Configuration, goal: Configuration, rh: float,
-               rv: float, climb: float, descent: float, step: float) -> None:
+def check_path(
+    path: DubinsPath3D,
+    start: Configuration,
+    goal: Configuration,
+    rh: float,
+    rv: float,
+    climb: float,
+    descent: float,
+    step: float,
+) -> None:
     states = path.sample_states(step)
     xyz = states[:, :3]
     # exact ends
@@ -287,8 +316,7 @@ def check_path(path: DubinsPath3D, start: Configuration, goal: Configuration, rh
     assert d.max() <= step * (1 + 1e-9) + 1e-6  # goal snapped within 1e-6 m
     # chords are shorter than the arc by about (step kappa)^2 / 24
     kappa = math.hypot(1 / rh, 1 / rv)
-    assert d.sum() == pytest.approx(path.length_m, rel=(step * kappa) ** 2 / 20 + 1e-6,
-                                    abs=1e-6)
+    assert d.sum() == pytest.approx(path.length_m, rel=(step * kappa) ** 2 / 20 + 1e-6, abs=1e-6)
     assert path.length_m >= math.dist((start.x, start.y, start.z), (goal.x, goal.y, goal.z)) - 1e-6
     # pitch limits, from the states and from the chords
     assert states[:, 4].min() >= -descent - 1e-9
@@ -327,8 +355,13 @@ def problems(draw, symmetric: bool = False):  # type: ignore[no-untyped-def]
 
     def config(z: float) -> Configuration:
         pitch = 0.0 if kind == "level" else draw(st.floats(-descent, climb))
-        return Configuration(draw(st.floats(-span, span)), draw(st.floats(-span, span)), z,
-                             draw(st.floats(-PI, PI)), pitch)
+        return Configuration(
+            draw(st.floats(-span, span)),
+            draw(st.floats(-span, span)),
+            z,
+            draw(st.floats(-PI, PI)),
+            pitch,
+        )
 
     a = config(draw(st.floats(0.0, 100.0)))
     b = config(a.z + draw(st.floats(-dz_max, dz_max)))

@@ -75,8 +75,9 @@ def rectangles(draw: st.DrawFn) -> Polygon:
 
 @st.composite
 def convex_polygons(draw: st.DrawFn) -> Polygon:
-    points = draw(st.lists(st.tuples(st.floats(0, 150), st.floats(0, 150)), min_size=3,
-                           max_size=20))
+    points = draw(
+        st.lists(st.tuples(st.floats(0, 150), st.floats(0, 150)), min_size=3, max_size=20)
+    )
     hull = shapely.multipoints(points).convex_hull
     if not isinstance(hull, Polygon) or hull.area < 1.0:
         hull = shapely.box(0, 0, 20, 3)
@@ -118,8 +119,9 @@ def _place(draw: st.DrawFn, geometry: Polygon) -> Polygon:
     return placed
 
 
-footprints = st.one_of(rectangles(), convex_polygons(), star_polygons(), courtyards(),
-                       multipolygons())
+footprints = st.one_of(
+    rectangles(), convex_polygons(), star_polygons(), courtyards(), multipolygons()
+)
 
 
 @settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -177,8 +179,10 @@ def test_cylinder_envelope_is_nearly_the_grown_circle() -> None:
     assert (e.center_x_m, e.center_y_m) == pytest.approx((10, -4), abs=0.05)
 
 
-@pytest.mark.parametrize(("length", "width", "r"), [(100, 10, 5), (60, 40, 5), (200, 20, 2),
-                                                    (30, 30, 10), (100, 10, 0.01)])
+@pytest.mark.parametrize(
+    ("length", "width", "r"),
+    [(100, 10, 5), (60, 40, 5), (200, 20, 2), (30, 30, 10), (100, 10, 0.01)],
+)
 def test_area_efficiency_on_rectangles(length: float, width: float, r: float) -> None:
     """Ours is within 2 % of the optimum, which by symmetry is an axis-aligned ellipse centred
     on the block (found here by brute force over its semi-major axis); smaller than the safe
@@ -192,8 +196,7 @@ def test_area_efficiency_on_rectangles(length: float, width: float, r: float) ->
     theta = np.linspace(0, math.pi / 2, 2000)
     arc = np.column_stack((length / 2 + r * np.cos(theta), width / 2 + r * np.sin(theta)))
     majors = np.linspace(arc[:, 0].max() * 1.0001, arc[:, 0].max() * 3, 20000)
-    minors = np.max(arc[None, :, 1] / np.sqrt(1 - (arc[None, :, 0] / majors[:, None]) ** 2),
-                    axis=1)
+    minors = np.max(arc[None, :, 1] / np.sqrt(1 - (arc[None, :, 0] / majors[:, None]) ** 2), axis=1)
     optimum = math.pi * float(np.min(majors * minors))
     assert optimum * 0.999 <= area <= optimum * 1.02
 
@@ -206,8 +209,9 @@ def test_area_efficiency_on_rectangles(length: float, width: float, r: float) ->
 def test_top_contains_and_cap() -> None:
     e = fit_envelope(Building(shapely.box(-20, -10, 20, 10), 40.0, "b"), 5.0)
     assert e.top_m == 45.0
-    assert e.contains(np.array([0.0, 0.0, 0.0]), np.array([0.0, 0.0, 0.0]),
-                      np.array([0.0, 44.9, 45.0])).tolist() == [True, True, False]
+    assert e.contains(
+        np.array([0.0, 0.0, 0.0]), np.array([0.0, 0.0, 0.0]), np.array([0.0, 44.9, 45.0])
+    ).tolist() == [True, True, False]
     x = np.array([0.0, 0.0, 0.95 * e.semi_major_m])
     cap = e.cap_contains(x, np.zeros(3), np.array([44.0, 46.0, 42.0]))
     assert cap.tolist() == [True, False, False]  # at the rim the cap is far thinner than r
@@ -225,8 +229,9 @@ def test_rejects_bad_safety_distance() -> None:
 
 @st.composite
 def cylinders(draw: st.DrawFn) -> Polygon:
-    circle = shapely.Point(0, 0).buffer(draw(st.floats(1.0, 60.0)),
-                                        quad_segs=draw(st.integers(2, 32)))
+    circle = shapely.Point(0, 0).buffer(
+        draw(st.floats(1.0, 60.0)), quad_segs=draw(st.integers(2, 32))
+    )
     assert isinstance(circle, Polygon)
     return _place(draw, circle)
 
@@ -242,8 +247,9 @@ def city_footprints(draw: st.DrawFn) -> Polygon | MultiPolygon:
     """Any footprint, moved to city-scale coordinates (about 1e5 m from the origin)."""
     footprint = draw(st.one_of(footprints, cylinders(), slivers()))
     if draw(st.booleans()):
-        footprint = affinity.translate(footprint, draw(st.floats(-2e5, 2e5)),
-                                       draw(st.floats(-2e5, 2e5)))
+        footprint = affinity.translate(
+            footprint, draw(st.floats(-2e5, 2e5)), draw(st.floats(-2e5, 2e5))
+        )
     assert isinstance(footprint, (Polygon, MultiPolygon))
     return footprint
 
@@ -251,7 +257,8 @@ def city_footprints(draw: st.DrawFn) -> Polygon | MultiPolygon:
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(batch=st.lists(city_footprints(), min_size=1, max_size=12), r=safety)
 def test_batch_encloses_every_grown_footprint_and_equals_single_fits(
-        batch: list[Polygon | MultiPolygon], r: float) -> None:
+    batch: list[Polygon | MultiPolygon], r: float
+) -> None:
     buildings = [Building(f, 10.0 + i, f"b{i}") for i, f in enumerate(batch)]
     envelopes = fit_envelopes(buildings, r)
     assert [e.building_id for e in envelopes] == [b.id for b in buildings]
@@ -272,8 +279,10 @@ def test_empty_batch_and_bad_safety_distance() -> None:
 
 def test_batch_larger_than_a_chunk() -> None:
     """Batches are fitted in chunks; the result must not depend on where they are cut."""
-    boxes = [affinity.rotate(shapely.box(0, 0, 10 + i % 37, 5 + i % 11), i, origin=(0, 0))
-             for i in range(5000)]
+    boxes = [
+        affinity.rotate(shapely.box(0, 0, 10 + i % 37, 5 + i % 11), i, origin=(0, 0))
+        for i in range(5000)
+    ]
     buildings = [Building(b, 20.0, str(i)) for i, b in enumerate(boxes)]
     envelopes = fit_envelopes(buildings, 3.0)
     for i in (0, 2047, 2048, 4095, 4096, 4999):
@@ -282,8 +291,12 @@ def test_batch_larger_than_a_chunk() -> None:
 
 # --- real city --------------------------------------------------------------------------------
 
-TOKYO = Path(__file__).resolve().parents[2].parent / "shared" / "data" / \
-    "tokyo-marunouchi-buildings.geojson"
+TOKYO = (
+    Path(__file__).resolve().parents[2].parent
+    / "shared"
+    / "data"
+    / "tokyo-marunouchi-buildings.geojson"
+)
 
 
 def _tokyo_footprints() -> list[Polygon | MultiPolygon]:
@@ -293,8 +306,12 @@ def _tokyo_footprints() -> list[Polygon | MultiPolygon]:
     shapes = np.array([shapely.geometry.shape(f["geometry"]) for f in features])
     lon0, lat0 = shapely.get_coordinates(shapes).mean(axis=0)
     metres = math.radians(1.0) * 6_371_008.8
-    shapes = shapely.transform(shapes, lambda c: np.column_stack((
-        (c[:, 0] - lon0) * metres * math.cos(math.radians(lat0)), (c[:, 1] - lat0) * metres)))
+    shapes = shapely.transform(
+        shapes,
+        lambda c: np.column_stack(
+            ((c[:, 0] - lon0) * metres * math.cos(math.radians(lat0)), (c[:, 1] - lat0) * metres)
+        ),
+    )
     invalid = ~shapely.is_valid(shapes)
     shapes[invalid] = shapely.make_valid(shapes[invalid])
     return [s for s in shapes if isinstance(s, (Polygon, MultiPolygon)) and s.area > 0]
@@ -310,8 +327,19 @@ def test_tokyo_marunouchi_envelopes_enclose_grown_footprints() -> None:
     envelopes = fit_envelopes([Building(f, 20.0, str(i)) for i, f in enumerate(footprints)], r)
     grown = shapely.buffer(np.array(footprints, dtype=object), r, quad_segs=8)
     points, owner = shapely.get_coordinates(shapely.boundary(grown), return_index=True)
-    field = np.array([[e.center_x_m, e.center_y_m, e.semi_major_m, e.semi_minor_m,
-                       math.cos(e.angle_rad), math.sin(e.angle_rad)] for e in envelopes])
+    field = np.array(
+        [
+            [
+                e.center_x_m,
+                e.center_y_m,
+                e.semi_major_m,
+                e.semi_minor_m,
+                math.cos(e.angle_rad),
+                math.sin(e.angle_rad),
+            ]
+            for e in envelopes
+        ]
+    )
     cx, cy, a, b, cos_a, sin_a = field[owner].T
     dx, dy = points[:, 0] - cx, points[:, 1] - cy
     level = ((dx * cos_a + dy * sin_a) / a) ** 2 + ((dy * cos_a - dx * sin_a) / b) ** 2

@@ -15,22 +15,34 @@ from core.model import Building, FailureReason, LegFailure, LegResult, PlanningP
 from core.obstacles import ObstacleIndex
 from core.verify import verify_path, violations
 
-PARAMS = PlanningParams(cruise_altitude_m=60.0, max_altitude_m=90.0, safety_distance_m=5.0,
-                        time_budget_s=5.0)
+PARAMS = PlanningParams(
+    cruise_altitude_m=60.0, max_altitude_m=90.0, safety_distance_m=5.0, time_budget_s=5.0
+)
 VTOL = Vehicle(vertical_takeoff=True)
 FIXED_WING = Vehicle(vertical_takeoff=False)
 
 
-def _plan(buildings: list[Building], start: tuple, goal: tuple, vehicle: Vehicle = VTOL,
-          params: PlanningParams = PARAMS, **kw: object) -> LegResult | LegFailure:
+def _plan(
+    buildings: list[Building],
+    start: tuple,
+    goal: tuple,
+    vehicle: Vehicle = VTOL,
+    params: PlanningParams = PARAMS,
+    **kw: object,
+) -> LegResult | LegFailure:
     return plan_leg(start, goal, ObstacleIndex(buildings), vehicle, params, 0.0, **kw)
 
 
-def _assert_verified(result: LegResult | LegFailure, buildings: list[Building],
-                     vehicle: Vehicle, params: PlanningParams = PARAMS) -> LegResult:
+def _assert_verified(
+    result: LegResult | LegFailure,
+    buildings: list[Building],
+    vehicle: Vehicle,
+    params: PlanningParams = PARAMS,
+) -> LegResult:
     assert isinstance(result, LegResult), result
-    report = verify_path(result.samples, ObstacleIndex(buildings).prisms,
-                         vertical_ends=vehicle.vertical_takeoff)
+    report = verify_path(
+        result.samples, ObstacleIndex(buildings).prisms, vertical_ends=vehicle.vertical_takeoff
+    )
     assert violations(report, vehicle, params) == []
     assert report.min_clearance_m >= params.safety_distance_m
     steps = np.linalg.norm(np.diff(result.samples, axis=0), axis=1)
@@ -72,18 +84,25 @@ def test_long_wall_below_the_ceiling_is_flown_over() -> None:
 
 def test_without_fly_over_the_wall_is_flown_around() -> None:
     wall = Building(box(240, -300, 260, 300), 70.0, "wall")
-    params = PlanningParams(cruise_altitude_m=60.0, max_altitude_m=90.0, safety_distance_m=5.0,
-                            time_budget_s=5.0, allow_fly_over=False)
-    result = _assert_verified(_plan([wall], (0, 0, 0), (500, 0, 0), params=params), [wall], VTOL,
-                              params)
+    params = PlanningParams(
+        cruise_altitude_m=60.0,
+        max_altitude_m=90.0,
+        safety_distance_m=5.0,
+        time_budget_s=5.0,
+        allow_fly_over=False,
+    )
+    result = _assert_verified(
+        _plan([wall], (0, 0, 0), (500, 0, 0), params=params), [wall], VTOL, params
+    )
     assert {d.action for d in result.decisions} == {"fly_around"}
     assert result.report.max_altitude_m == pytest.approx(60.0)
 
 
 def test_fixed_wing_climbs_and_descends_within_its_pitch_limits() -> None:
     tower = Building(box(300, -30, 360, 30), 150.0, "tower")
-    result = _assert_verified(_plan([tower], (0, 0, 0), (700, 0, 0), FIXED_WING), [tower],
-                              FIXED_WING)
+    result = _assert_verified(
+        _plan([tower], (0, 0, 0), (700, 0, 0), FIXED_WING), [tower], FIXED_WING
+    )
     assert result.report.max_pitch_deg <= FIXED_WING.max_climb_deg + 0.5
     assert result.report.min_pitch_deg >= -FIXED_WING.max_descent_deg - 0.5
     np.testing.assert_allclose(result.samples[-1], [700, 0, 0])
@@ -105,8 +124,9 @@ def test_goal_inside_a_building_is_refused() -> None:
 
 
 def test_goal_in_a_closed_courtyard_of_a_tower_is_blocked() -> None:
-    ring = Polygon(Point(0, 0).buffer(120).exterior.coords,
-                   [Point(0, 0).buffer(60).exterior.coords])
+    ring = Polygon(
+        Point(0, 0).buffer(120).exterior.coords, [Point(0, 0).buffer(60).exterior.coords]
+    )
     tower = Building(ring, 150.0, "ring")
     result = _plan([tower], (400, 0, 0), (0, 0, 0))
     assert isinstance(result, LegFailure)
@@ -114,8 +134,9 @@ def test_goal_in_a_closed_courtyard_of_a_tower_is_blocked() -> None:
 
 
 def test_a_courtyard_under_the_ceiling_is_reached_over_the_roof() -> None:
-    ring = Polygon(Point(0, 0).buffer(120).exterior.coords,
-                   [Point(0, 0).buffer(60).exterior.coords])
+    ring = Polygon(
+        Point(0, 0).buffer(120).exterior.coords, [Point(0, 0).buffer(60).exterior.coords]
+    )
     block = Building(ring, 50.0, "ring")
     result = _assert_verified(_plan([block], (400, 0, 0), (0, 0, 0)), [block], VTOL)
     assert result.report.min_clearance_m >= 5.0
@@ -128,16 +149,26 @@ def test_above_the_ceiling_is_refused() -> None:
 
 
 def test_paper_strategy_also_returns_verified_legs() -> None:
-    towers = [Building(box(150 + 120 * i, -40 + 25 * (i % 2), 200 + 120 * i, 20 + 25 * (i % 2)),
-                       95.0, f"t{i}") for i in range(4)]
+    towers = [
+        Building(
+            box(150 + 120 * i, -40 + 25 * (i % 2), 200 + 120 * i, 20 + 25 * (i % 2)), 95.0, f"t{i}"
+        )
+        for i in range(4)
+    ]
     for strategy in ("paper", "energy"):
         result = _plan(towers, (0, 0, 0), (700, 0, 0), strategy=strategy)
         _assert_verified(result, towers, VTOL)
 
 
 def test_energy_strategy_is_never_worse_than_the_paper() -> None:
-    towers = [Building(box(150 + 120 * i, -40 + 25 * (i % 2), 200 + 120 * i, 20 + 25 * (i % 2)),
-                       70.0 + 10 * i, f"t{i}") for i in range(4)]
+    towers = [
+        Building(
+            box(150 + 120 * i, -40 + 25 * (i % 2), 200 + 120 * i, 20 + 25 * (i % 2)),
+            70.0 + 10 * i,
+            f"t{i}",
+        )
+        for i in range(4)
+    ]
     paper = _plan(towers, (0, 0, 0), (700, 0, 0), strategy="paper")
     energy = _plan(towers, (0, 0, 0), (700, 0, 0), strategy="energy")
     assert isinstance(paper, LegResult) and isinstance(energy, LegResult)
@@ -159,8 +190,14 @@ def test_payload_over_the_maximum_is_a_caller_error() -> None:
 
 
 def test_tiny_budget_gives_a_typed_failure_not_a_path() -> None:
-    towers = [Building(box(100 + 40 * i, -200 + 37 * (i % 7), 120 + 40 * i,
-                           -150 + 37 * (i % 7)), 120.0, f"t{i}") for i in range(20)]
+    towers = [
+        Building(
+            box(100 + 40 * i, -200 + 37 * (i % 7), 120 + 40 * i, -150 + 37 * (i % 7)),
+            120.0,
+            f"t{i}",
+        )
+        for i in range(20)
+    ]
     params = PlanningParams(time_budget_s=1e-6)
     result = _plan(towers, (0, 0, 0), (1000, 0, 0), params=params)
     if isinstance(result, LegFailure):

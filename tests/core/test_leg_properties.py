@@ -16,8 +16,9 @@ from core.obstacles import ObstacleIndex
 from core.scenarios import Environment, generate_environment
 from core.verify import verify_path, violations
 
-SCENES = settings(max_examples=200, deadline=None, derandomize=True,
-                  suppress_health_check=[HealthCheck.too_slow])
+SCENES = settings(
+    max_examples=200, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow]
+)
 
 # Obstacle counts per environment at 1 km and 2 km, as in Table 3 (E1-E15).
 COUNTS = {
@@ -35,13 +36,19 @@ def scenes(draw: st.DrawFn) -> tuple:
     large = draw(st.booleans())
     low, high = COUNTS[environment]
     n = draw(st.integers(max(1, low // 2), high if large else low))
-    scenario = generate_environment(environment, n, 2000.0 if large else 1000.0,
-                                    draw(st.integers(0, 2**31 - 1)))
-    vehicle = Vehicle(vertical_takeoff=draw(st.booleans()),
-                      min_turn_radius_m=draw(st.sampled_from([5.0, 10.0, 20.0])))
-    params = PlanningParams(safety_distance_m=draw(st.sampled_from([2.0, 5.0, 10.0])),
-                            sample_step_m=draw(st.sampled_from([0.5, 1.0, 2.0])),
-                            allow_fly_over=draw(st.booleans()), time_budget_s=10.0)
+    scenario = generate_environment(
+        environment, n, 2000.0 if large else 1000.0, draw(st.integers(0, 2**31 - 1))
+    )
+    vehicle = Vehicle(
+        vertical_takeoff=draw(st.booleans()),
+        min_turn_radius_m=draw(st.sampled_from([5.0, 10.0, 20.0])),
+    )
+    params = PlanningParams(
+        safety_distance_m=draw(st.sampled_from([2.0, 5.0, 10.0])),
+        sample_step_m=draw(st.sampled_from([0.5, 1.0, 2.0])),
+        allow_fly_over=draw(st.booleans()),
+        time_budget_s=10.0,
+    )
     strategy = draw(st.sampled_from(["energy", "paper"]))
     return scenario, vehicle, params, strategy
 
@@ -51,10 +58,10 @@ def scenes(draw: st.DrawFn) -> tuple:
 def test_every_leg_is_planned_and_verified(scene: tuple) -> None:
     scenario, vehicle, params, strategy = scene
     index = ObstacleIndex(scenario.buildings)
-    result = plan_leg(scenario.start, scenario.goal, index, vehicle, params, 1.0,
-                      strategy=strategy)
+    result = plan_leg(scenario.start, scenario.goal, index, vehicle, params, 1.0, strategy=strategy)
     assert isinstance(result, LegResult), (
-        result.reason, result.message) if isinstance(result, LegFailure) else result
+        (result.reason, result.message) if isinstance(result, LegFailure) else result
+    )
     report = verify_path(result.samples, index.prisms, vertical_ends=vehicle.vertical_takeoff)
     assert violations(report, vehicle, params) == []
     assert report.min_clearance_m >= params.safety_distance_m

@@ -13,8 +13,9 @@ from core.obstacles import ObstacleIndex
 from core.verify import verify_path, violations
 from tests.support.cities import load_buildings
 
-PARAMS = PlanningParams(cruise_altitude_m=60.0, max_altitude_m=150.0, safety_distance_m=5.0,
-                        time_budget_s=10.0)
+PARAMS = PlanningParams(
+    cruise_altitude_m=60.0, max_altitude_m=150.0, safety_distance_m=5.0, time_budget_s=10.0
+)
 
 
 @pytest.fixture(scope="module")
@@ -33,8 +34,9 @@ def _street_points(index: ObstacleIndex, count: int, seed: int) -> np.ndarray:
     while len(points) < count:
         x = rng.uniform(x0 + 300, x1 - 300)
         y = rng.uniform(y0 + 300, y1 - 300)
-        near = tree.query(shapely.Point(x, y), predicate="dwithin",
-                          distance=PARAMS.safety_distance_m + 1.0)
+        near = tree.query(
+            shapely.Point(x, y), predicate="dwithin", distance=PARAMS.safety_distance_m + 1.0
+        )
         if len(near) == 0:
             points.append((x, y))
     return np.asarray(points)

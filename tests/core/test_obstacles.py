@@ -40,9 +40,15 @@ height = st.floats(0, 180)
 
 
 @CHECKS
-@given(cities(), st.lists(st.tuples(coordinate, coordinate, height, coordinate, coordinate,
-                                    height), min_size=1, max_size=8),
-       st.sampled_from([0.0, 2.0, 10.0]))
+@given(
+    cities(),
+    st.lists(
+        st.tuples(coordinate, coordinate, height, coordinate, coordinate, height),
+        min_size=1,
+        max_size=8,
+    ),
+    st.sampled_from([0.0, 2.0, 10.0]),
+)
 def test_segment_queries_match_brute_force(buildings, segments, grow) -> None:  # type: ignore[no-untyped-def]
     layer = ObstacleIndex(buildings).layer(5.0)
     everything = list(range(len(layer)))
@@ -55,8 +61,11 @@ def test_segment_queries_match_brute_force(buildings, segments, grow) -> None:  
 
 
 @CHECKS
-@given(cities(), st.lists(st.tuples(coordinate, coordinate, height), min_size=1, max_size=20),
-       st.sampled_from([0.0, 3.0]))
+@given(
+    cities(),
+    st.lists(st.tuples(coordinate, coordinate, height), min_size=1, max_size=20),
+    st.sampled_from([0.0, 3.0]),
+)
 def test_point_queries_match_brute_force(buildings, points, grow) -> None:  # type: ignore[no-untyped-def]
     layer = ObstacleIndex(buildings).layer(5.0)
     samples = np.asarray(points, dtype=float)

@@ -74,13 +74,17 @@ def test_nearest_of_several_buildings_and_search_radius() -> None:
     far = Building(shapely.box(500, 500, 510, 510), 50.0, "far")
     near = Building(shapely.box(20, -5, 30, 5), 50.0, "near")
     report = verify_path(
-        np.array([(0, -100, 10), (0, 100, 10)], float), PrismSet([far, near, BLOCK]),
+        np.array([(0, -100, 10), (0, 100, 10)], float),
+        PrismSet([far, near, BLOCK]),
         vertical_ends=True,
     )
     assert report.min_clearance_m == pytest.approx(0.0)  # it flies through BLOCK's west wall
     assert report.nearest_building_id == "block"
-    clear = verify_path(np.array([(-200, 0, 10), (-200, 50, 10)], float),
-                        PrismSet([far, near, BLOCK]), vertical_ends=True)
+    clear = verify_path(
+        np.array([(-200, 0, 10), (-200, 50, 10)], float),
+        PrismSet([far, near, BLOCK]),
+        vertical_ends=True,
+    )
     assert clear.min_clearance_m == SEARCH_RADIUS_M
     assert clear.nearest_building_id is None
     empty = verify_path(np.array([(0, 0, 10)], float), PrismSet([]), vertical_ends=True)
@@ -90,8 +94,10 @@ def test_nearest_of_several_buildings_and_search_radius() -> None:
 def test_far_buildings_change_nothing() -> None:
     rng = np.random.default_rng(5)
     corners = rng.uniform(3000, 30000, size=(5000, 2))
-    city = [Building(shapely.box(x, y, x + 20, y + 20), 40.0, f"f{k}")
-            for k, (x, y) in enumerate(corners)]
+    city = [
+        Building(shapely.box(x, y, x + 20, y + 20), 40.0, f"f{k}")
+        for k, (x, y) in enumerate(corners)
+    ]
     path = np.array([(-30, 5, 10), (40, 5, 10), (40, 40, 30)], float)
     alone = verify_path(path, PrismSet([BLOCK]), vertical_ends=False)
     crowded = verify_path(path, PrismSet([*city, BLOCK]), vertical_ends=False)
@@ -111,11 +117,17 @@ def scenes(draw: st.DrawFn) -> tuple[list[Building], np.ndarray]:
         if draw(st.booleans()) and min(w, d) > 6:
             footprint = footprint.difference(shapely.box(2, 2, w - 2, d - 2))  # courtyard
         footprint = affinity.rotate(footprint, draw(st.floats(0, 90)), origin="centroid")
-        footprint = affinity.translate(footprint, draw(st.floats(-40, 40)),
-                                       draw(st.floats(-40, 40)))
+        footprint = affinity.translate(
+            footprint, draw(st.floats(-40, 40)), draw(st.floats(-40, 40))
+        )
         buildings.append(Building(footprint, draw(st.floats(5, 50)), f"b{k}"))
-    vertices = draw(st.lists(st.tuples(st.floats(-60, 60), st.floats(-60, 60), st.floats(0, 70)),
-                             min_size=1, max_size=5))
+    vertices = draw(
+        st.lists(
+            st.tuples(st.floats(-60, 60), st.floats(-60, 60), st.floats(0, 70)),
+            min_size=1,
+            max_size=5,
+        )
+    )
     return buildings, np.array(vertices, float)
 
 
@@ -217,9 +229,14 @@ def test_rejects_bad_samples() -> None:
 # --- violations -----------------------------------------------------------------------------
 
 GOOD = ClearanceReport(
-    min_clearance_m=6.0, nearest_building_id="a", max_horizontal_curvature_per_m=0.1,
-    max_vertical_curvature_per_m=0.1, min_pitch_deg=-30.0, max_pitch_deg=30.0,
-    min_altitude_m=0.0, max_altitude_m=90.0,
+    min_clearance_m=6.0,
+    nearest_building_id="a",
+    max_horizontal_curvature_per_m=0.1,
+    max_vertical_curvature_per_m=0.1,
+    min_pitch_deg=-30.0,
+    max_pitch_deg=30.0,
+    min_altitude_m=0.0,
+    max_altitude_m=90.0,
 )
 
 

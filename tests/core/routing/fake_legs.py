@@ -32,15 +32,24 @@ class FakeLegPlanner:
     walled: tuple[tuple[float, float, float], ...] = ()
     calls: list[tuple[tuple[float, ...], tuple[float, ...], float]] = field(default_factory=list)
 
-    def __call__(self, start: tuple[float, float, float], goal: tuple[float, float, float],
-                 obstacles: object, vehicle: Vehicle, params: PlanningParams,
-                 payload_kg: float) -> LegResult | LegFailure:
+    def __call__(
+        self,
+        start: tuple[float, float, float],
+        goal: tuple[float, float, float],
+        obstacles: object,
+        vehicle: Vehicle,
+        params: PlanningParams,
+        payload_kg: float,
+    ) -> LegResult | LegFailure:
         self.calls.append((start, goal, payload_kg))
         for name, point in (("start", start), ("goal", goal)):
             for x, y, r in self.zones:
                 if math.hypot(point[0] - x, point[1] - y) < r:
-                    reason = (FailureReason.START_IN_SAFETY_ZONE if name == "start"
-                              else FailureReason.GOAL_IN_SAFETY_ZONE)
+                    reason = (
+                        FailureReason.START_IN_SAFETY_ZONE
+                        if name == "start"
+                        else FailureReason.GOAL_IN_SAFETY_ZONE
+                    )
                     return LegFailure(reason, f"{name} inside a safety zone", "b1")
         for x, y, r in self.walled:
             if any(math.hypot(p[0] - x, p[1] - y) < r for p in (start, goal)):
@@ -52,8 +61,9 @@ class FakeLegPlanner:
         norm = max(math.hypot(nx, ny), 1e-12)
         side = self.detour * half
         mid = ((sx + gx) / 2 + nx / norm * side, (sy + gy) / 2 + ny / norm * side)
-        corners = np.array([[sx, sy, 0], [sx, sy, z], [*mid, z], [gx, gy, z], [gx, gy, 0]],
-                           dtype=float)
+        corners = np.array(
+            [[sx, sy, 0], [sx, sy, z], [*mid, z], [gx, gy, z], [gx, gy, 0]], dtype=float
+        )
         samples = _densify(corners, params.sample_step_m)
         length = path_length_m(samples)
         return LegResult(

@@ -8,8 +8,9 @@ from core.routing.problem import RoutingProblem
 from core.routing.solution import EngineSolution
 
 
-def random_problem(seed: int, customers: int, stations: int, load_factor: float = 0.0,
-                   limit: float = 60.0) -> RoutingProblem:
+def random_problem(
+    seed: int, customers: int, stations: int, load_factor: float = 0.0, limit: float = 60.0
+) -> RoutingProblem:
     """Points in a 100 x 100 square, depot in the middle; energy = distance (+ a load term)."""
     rng = np.random.default_rng(seed)
     xy = np.vstack(([50.0, 50.0], rng.uniform(0, 100, size=(customers + stations, 2))))

@@ -32,11 +32,13 @@ def _brute_force(problem, order):  # type: ignore[no-untyped-def]
 
 
 @settings(max_examples=25, deadline=None, derandomize=True)
-@given(seed=st.integers(0, 10_000), length=st.integers(1, 3),
-       load_factor=st.sampled_from([0.0, 0.05]))
+@given(
+    seed=st.integers(0, 10_000), length=st.integers(1, 3), load_factor=st.sampled_from([0.0, 0.05])
+)
 def test_insertion_is_feasible_and_optimal(seed: int, length: int, load_factor: float) -> None:
-    problem = random_problem(seed, customers=length, stations=3, load_factor=load_factor,
-                             limit=70.0)
+    problem = random_problem(
+        seed, customers=length, stations=3, load_factor=load_factor, limit=70.0
+    )
     order = list(problem.customers)
     found = insert_stations(problem, order)
     best = _brute_force(problem, order)
@@ -57,8 +59,15 @@ def test_chains_stations_to_reach_a_far_customer() -> None:
 
     xy = np.array([[0.0, 0.0], [75.0, 0.0], [30.0, 0.0], [60.0, 0.0]])
     d = np.hypot(*(xy[:, None, :] - xy[None, :, :]).transpose(2, 0, 1))
-    problem = RoutingProblem(1, d, d, np.zeros_like(d), np.array([0.0, 1.0, 0.0, 0.0]),
-                             capacity=5.0, energy_limit_wh=35.0)
+    problem = RoutingProblem(
+        1,
+        d,
+        d,
+        np.zeros_like(d),
+        np.array([0.0, 1.0, 0.0, 0.0]),
+        capacity=5.0,
+        energy_limit_wh=35.0,
+    )
     found = insert_stations(problem, [1])
     assert found is not None
     assert found.route == (2, 3, 1, 3, 2)

@@ -16,11 +16,16 @@ from tests.core.routing.instances import random_problem, recheck
 
 
 @settings(max_examples=12, deadline=None, derandomize=True)
-@given(seed=st.integers(0, 10_000), customers=st.integers(0, 12),
-       stations=st.integers(0, 4), load_factor=st.sampled_from([0.0, 0.03]),
-       method=st.sampled_from(METHODS))
-def test_every_method_is_feasible(seed: int, customers: int, stations: int,
-                                  load_factor: float, method: str) -> None:
+@given(
+    seed=st.integers(0, 10_000),
+    customers=st.integers(0, 12),
+    stations=st.integers(0, 4),
+    load_factor=st.sampled_from([0.0, 0.03]),
+    method=st.sampled_from(METHODS),
+)
+def test_every_method_is_feasible(
+    seed: int, customers: int, stations: int, load_factor: float, method: str
+) -> None:
     problem = random_problem(seed, customers, stations, load_factor, limit=90.0)
     solution = solve(problem, method=method, time_budget_s=0.3, seed=seed)
     recheck(problem, solution)
@@ -40,11 +45,12 @@ def test_unservable_customers_carry_reasons() -> None:
     xy = np.array([[0.0, 0.0], [10.0, 0.0], [500.0, 0.0], [0.0, 10.0]])
     d = np.hypot(*(xy[:, None, :] - xy[None, :, :]).transpose(2, 0, 1))
     demand = np.array([0.0, 1.0, 1.0, 9.0])
-    problem = RoutingProblem(3, d, d, np.zeros_like(d), demand, capacity=5.0,
-                             energy_limit_wh=100.0)
+    problem = RoutingProblem(3, d, d, np.zeros_like(d), demand, capacity=5.0, energy_limit_wh=100.0)
     solution = solve(problem, time_budget_s=0.5)
     assert {(u.node, u.reason) for u in solution.unserved} == {
-        (2, UNREACHABLE), (3, PAYLOAD_TOO_HEAVY)}
+        (2, UNREACHABLE),
+        (3, PAYLOAD_TOO_HEAVY),
+    }
     assert solution.routes == ((1,),)
 
 

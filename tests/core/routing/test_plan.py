@@ -25,11 +25,15 @@ PARAMS = PlanningParams(cruise_altitude_m=30.0, max_altitude_m=60.0, sample_step
 def _job(seed: int, customers: int, stations: int, span: float = 1500.0) -> DeliveryJob:
     rng = np.random.default_rng(seed)
     return DeliveryJob(
-        depot_x_m=0.0, depot_y_m=0.0,
-        customers=tuple(Customer(f"c{i}", *rng.uniform(-span, span, 2),
-                                 float(rng.uniform(0.2, 6.0))) for i in range(customers)),
-        stations=tuple(ChargingStation(f"s{i}", *rng.uniform(-span, span, 2))
-                       for i in range(stations)),
+        depot_x_m=0.0,
+        depot_y_m=0.0,
+        customers=tuple(
+            Customer(f"c{i}", *rng.uniform(-span, span, 2), float(rng.uniform(0.2, 6.0)))
+            for i in range(customers)
+        ),
+        stations=tuple(
+            ChargingStation(f"s{i}", *rng.uniform(-span, span, 2)) for i in range(stations)
+        ),
     )
 
 
@@ -57,10 +61,16 @@ def _verify(job: DeliveryJob, plan: DeliveryPlan, vehicle: Vehicle, limit: float
 
 
 @settings(max_examples=10, deadline=None, derandomize=True)
-@given(seed=st.integers(0, 10_000), customers=st.integers(0, 8), stations=st.integers(0, 3),
-       method=st.sampled_from(["hybrid", "savings"]), reserve=st.sampled_from([0.0, 10.0]))
-def test_plans_are_verified_on_real_legs(seed: int, customers: int, stations: int,
-                                         method: str, reserve: float) -> None:
+@given(
+    seed=st.integers(0, 10_000),
+    customers=st.integers(0, 8),
+    stations=st.integers(0, 3),
+    method=st.sampled_from(["hybrid", "savings"]),
+    reserve=st.sampled_from([0.0, 10.0]),
+)
+def test_plans_are_verified_on_real_legs(
+    seed: int, customers: int, stations: int, method: str, reserve: float
+) -> None:
     job = _job(seed, customers, stations)
     options = RoutingOptions(method=method, reserve_wh=reserve, time_budget_s=3.0, seed=seed)
     plan = plan_deliveries(job, None, VEHICLE, PARAMS, options, leg_planner=FakeLegPlanner())
@@ -70,27 +80,38 @@ def test_plans_are_verified_on_real_legs(seed: int, customers: int, stations: in
 def test_costly_real_legs_get_repaired() -> None:
     job = _job(4, 10, 4, span=1200.0)
     fake = FakeLegPlanner(detour=0.9)
-    plan = plan_deliveries(job, None, VEHICLE, PARAMS, RoutingOptions(time_budget_s=5.0),
-                           leg_planner=fake)
+    plan = plan_deliveries(
+        job, None, VEHICLE, PARAMS, RoutingOptions(time_budget_s=5.0), leg_planner=fake
+    )
     _verify(job, plan, VEHICLE, VEHICLE.battery_wh)
     keys = [(s, g, round(p, 9)) for s, g, p in fake.calls]
     assert len(keys) == len(set(keys)), "a leg was planned twice"
 
 
 def test_reasons_for_unserved_customers() -> None:
-    job = DeliveryJob(0.0, 0.0, customers=(
-        Customer("ok", 300.0, 0.0, 1.0),
-        Customer("heavy", 200.0, 0.0, 9.0),
-        Customer("far", 50_000.0, 0.0, 1.0),
-        Customer("zone", 0.0, 300.0, 1.0),
-        Customer("walled", 0.0, -300.0, 1.0),
-    ), stations=(ChargingStation("s", -300.0, 0.0),))
+    job = DeliveryJob(
+        0.0,
+        0.0,
+        customers=(
+            Customer("ok", 300.0, 0.0, 1.0),
+            Customer("heavy", 200.0, 0.0, 9.0),
+            Customer("far", 50_000.0, 0.0, 1.0),
+            Customer("zone", 0.0, 300.0, 1.0),
+            Customer("walled", 0.0, -300.0, 1.0),
+        ),
+        stations=(ChargingStation("s", -300.0, 0.0),),
+    )
     fake = FakeLegPlanner(zones=((0.0, 300.0, 20.0),), walled=((0.0, -300.0, 20.0),))
-    plan = plan_deliveries(job, None, VEHICLE, PARAMS, RoutingOptions(time_budget_s=3.0),
-                           leg_planner=fake)
+    plan = plan_deliveries(
+        job, None, VEHICLE, PARAMS, RoutingOptions(time_budget_s=3.0), leg_planner=fake
+    )
     reasons = {u.customer_id: u.reason for u in plan.unserved}
-    assert reasons == {"heavy": "payload_too_heavy", "far": "unreachable",
-                       "zone": "in_safety_zone", "walled": "no_leg"}
+    assert reasons == {
+        "heavy": "payload_too_heavy",
+        "far": "unreachable",
+        "zone": "in_safety_zone",
+        "walled": "no_leg",
+    }
     assert [s.id for t in plan.trips for s in t.stops if s.kind == "customer"] == ["ok"]
     _verify(job, plan, VEHICLE, VEHICLE.battery_wh)
 
@@ -109,6 +130,11 @@ def test_budget_too_small_raises() -> None:
 
     job = _job(2, 12, 2)
     with pytest.raises(PlanningTimeoutError):
-        plan_deliveries(job, None, VEHICLE, PARAMS,
-                        RoutingOptions(method="savings", time_budget_s=0.2),
-                        leg_planner=SlowPlanner())
+        plan_deliveries(
+            job,
+            None,
+            VEHICLE,
+            PARAMS,
+            RoutingOptions(method="savings", time_budget_s=0.2),
+            leg_planner=SlowPlanner(),
+        )

@@ -1,10 +1,10 @@
 """plan_deliveries with the real leg planner on a small drawn city.
 
-    y
-    300  .  c2  .   .
-    150  . [B1]  . c3 [B2]
-      0  D   .  c1  .   s1
-         0  100 200 300 400  x
+y
+300  .  c2  .   .
+150  . [B1]  . c3 [B2]
+  0  D   .  c1  .   s1
+     0  100 200 300 400  x
 """
 
 from __future__ import annotations
@@ -18,15 +18,24 @@ from core.routing import ChargingStation, Customer, DeliveryJob, RoutingOptions,
 
 
 def test_small_city_plan_is_verified() -> None:
-    buildings = [Building(box(80, 120, 140, 180), 40.0, "B1"),
-                 Building(box(380, 120, 440, 180), 120.0, "B2")]
+    buildings = [
+        Building(box(80, 120, 140, 180), 40.0, "B1"),
+        Building(box(380, 120, 440, 180), 120.0, "B2"),
+    ]
     index = ObstacleIndex(buildings)
     vehicle = Vehicle(battery_wh=20.0, max_payload_kg=3.0)
     params = PlanningParams(cruise_altitude_m=60.0, max_altitude_m=90.0, time_budget_s=2.0)
-    job = DeliveryJob(0.0, 0.0, customers=(
-        Customer("c1", 200.0, 0.0, 1.0), Customer("c2", 100.0, 300.0, 1.5),
-        Customer("c3", 300.0, 150.0, 1.0), Customer("inside", 110.0, 150.0, 0.5),
-    ), stations=(ChargingStation("s1", 400.0, 0.0),))
+    job = DeliveryJob(
+        0.0,
+        0.0,
+        customers=(
+            Customer("c1", 200.0, 0.0, 1.0),
+            Customer("c2", 100.0, 300.0, 1.5),
+            Customer("c3", 300.0, 150.0, 1.0),
+            Customer("inside", 110.0, 150.0, 0.5),
+        ),
+        stations=(ChargingStation("s1", 400.0, 0.0),),
+    )
     plan = plan_deliveries(job, index, vehicle, params, RoutingOptions(time_budget_s=20.0))
     assert [(u.customer_id, u.reason) for u in plan.unserved] == [("inside", "in_safety_zone")]
     served = sorted(s.id for t in plan.trips for s in t.stops if s.kind == "customer")
