@@ -303,6 +303,22 @@ class PreconditionFailed(ProblemError):
     title = "If-Match does not match the current building version"
 
 
+
+class TripNotFound(NotFoundError):
+    code = "trip_not_found"
+    title = "The plan has no such trip"
+
+
+class PlanOutdated(ProblemError):
+    status = 409
+    code = "plan_outdated"
+    title = "The route no longer keeps the safety distance from the city's current buildings"
+
+
+class MissionNotVerifiable(UnprocessableError):
+    code = "mission_not_verifiable"
+    title = "No waypoint mission with these options passes the verifier"
+
 def problem_response(problem: Problem, headers: dict[str, str] | None = None) -> JSONResponse:
     return JSONResponse(
         problem.model_dump(exclude_none=True),

@@ -19,6 +19,7 @@ from app.cities.router import router as cities_router
 from app.db.migrate import upgrade_to_head
 from app.errors import document_problems, install_handlers
 from app.idempotency.service import purge_expired
+from app.missions.router import router as missions_router
 from app.ops.access_log import AccessLog, configure_logging
 from app.ops.body_limit import BodyLimit
 from app.ops.metrics import Metrics, RequestTimer
@@ -88,6 +89,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         vehicles_router,
         paths_router,
         plans_router,
+        missions_router,
     ):
         app.include_router(router)
     return app

@@ -1,0 +1,84 @@
+"""HTTP endpoints of missions: `GET /v1/plans/{plan_id}/mission` and `POST /v1/paths/mission`."""
+
+from __future__ import annotations
+
+from typing import Annotated, Any
+
+from fastapi import APIRouter, Depends, Path, Query
+from fastapi.responses import Response
+
+from app.auth.deps import DispatcherPrincipal
+from app.deps import ResourcesDep, SessionDep
+from app.errors import problem_responses
+from app.missions.schemas import MissionQuery
+from app.missions.service import MEDIA_TYPES, ZIP_MEDIA_TYPE, MissionFile, MissionService
+from app.paths.schemas import PathRequest
+
+router = APIRouter(tags=["missions"])
+
+
+def mission_service(
+    session: SessionDep, resources: ResourcesDep, principal: DispatcherPrincipal
+) -> MissionService:
+    return MissionService(session, resources, principal.tenant_id)
+
+
+Missions = Annotated[MissionService, Depends(mission_service)]
+Options = Annotated[MissionQuery, Query()]
+
+MISSION_RESPONSES: dict[int | str, dict[str, Any]] = {
+    200: {
+        "description": "The mission file (Content-Disposition names it), or a zip of one file "
+        "per trip with `manifest.json`. Headers: X-Mission-Items, X-Mission-Waypoints, "
+        "X-Mission-Max-Deviation-M, X-Mission-Min-Clearance-M (verified), X-City-Version (the "
+        "building version it was verified in).",
+        "content": {
+            media_type: {"schema": {"type": "string"}}
+            for media_type in (*MEDIA_TYPES.values(), ZIP_MEDIA_TYPE)
+        },
+    },
+    **problem_responses(400, 404, 409, 422, 503),
+}
+
+MISSION_DESCRIPTION = (
+    "Waypoints are a subset of the planned samples chosen so that the straight path through "
+    "them, and its corners rounded within `acceptance_radius_m`, pass the independent verifier "
+    "against the city's current buildings at the full safety distance, and stay within "
+    "`max_deviation_m` of the planned path. Altitudes are relative to the take-off point "
+    "(MAVLink frame 3); the planner's ground is flat, so they equal its heights above the "
+    "ground. Errors: `trip_not_found`, `plan_outdated` (the route is no longer clear of the "
+    "current buildings), `mission_not_verifiable` (try a smaller acceptance radius)."
+)
+
+
+def _response(mission: MissionFile) -> Response:
+    headers = {
+        "Content-Disposition": f'attachment; filename="{mission.filename}"',
+        **mission.headers,
+    }
+    return Response(mission.content, media_type=mission.media_type, headers=headers)
+
+
+@router.get(
+    "/v1/plans/{plan_id}/mission",
+    response_class=Response,
+    responses=MISSION_RESPONSES,
+    description=MISSION_DESCRIPTION,
+)
+def plan_mission(
+    plan_id: Annotated[str, Path(max_length=64)], query: Options, missions: Missions
+) -> Response:
+    """One mission per trip of a stored plan."""
+    return _response(missions.for_plan(plan_id, query))
+
+
+@router.post(
+    "/v1/paths/mission",
+    response_class=Response,
+    responses=MISSION_RESPONSES,
+    description="Plans the path exactly as `POST /v1/paths` (same body, same errors), then "
+    "answers it as a mission. " + MISSION_DESCRIPTION,
+)
+def path_mission(body: PathRequest, query: Options, missions: Missions) -> Response:
+    """A path planned now, as a mission."""
+    return _response(missions.for_path(body, query))
