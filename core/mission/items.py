@@ -10,8 +10,9 @@ path exactly at every stop, where the vehicle comes to a halt:
   (`acceptance_radius_m`).
 - **A customer**: a vertical take-off vehicle descends the planned vertical column to
   `release_height_m` (never below the ground, never above the column's top), hovers, releases
-  the parcel (gripper: RELEASE, then a hover while it opens; winch: RELEASE lowers the line by the release height, a
-  hover while it unwinds, WIND reels it back) and climbs the next leg's column. A vehicle
+  the parcel (gripper: RELEASE, then a hover while it opens; winch: RELEASE lowers the line
+  by the release height, a hover while it unwinds, WIND reels it back) and climbs the next
+  leg's column. A vehicle
   that cannot hover (no vertical end) lands, releases, and takes off again.
 - **A charging station**: LAND, then TAKEOFF when the next leg leaves.
 - **The end** of the trip: LAND (or a last WAYPOINT when a path ends in the air).

@@ -17,8 +17,9 @@ always among them) so that what the autopilot flies is still safe:
   two sides of the triangle are verified as well and the triangle's inradius is below c / 2,
   which the options keep under the safety distance, no part of a building can sit inside a
   triangle whose sides all clear it. A vehicle without vertical take-off (fixed-wing) cannot
-  slow down for a corner: there the turn from p to q must also fit its turning radius
-  (c >= R tan(theta / 2), theta the turn angle, R the larger of its turning radii).
+  slow down for a corner: there the turn from p to q must also fit its turning radii
+  (c >= R tan(theta / 2) for the change of heading on the turning radius and for the change
+  of flight-path angle on the vertical radius).
 - **Deviation.** Every planned sample is within `max_deviation_m` of the waypoint polyline and
   every point of that polyline within `max_deviation_m` of the planned path (an upper bound,
   measured on points at most `DEVIATION_SPACING_M` apart). Corner rounding adds at most the
@@ -177,7 +178,6 @@ class _Thinner:
         self.vertical_step = np.hypot(steps[:, 0], steps[:, 1]) < VERTICAL_STEP_M
         self.tolerance_m = options.max_deviation_m - DEVIATION_SPACING_M / 2
         self.planned = cKDTree(_dense(points, DEVIATION_SPACING_M))
-        self.turn_radius_m = max(vehicle.min_turn_radius_m, vehicle.min_vertical_radius_m)
 
     # -- passes ------------------------------------------------------------------------------
     def run(self) -> ThinnedLeg:
@@ -269,15 +269,30 @@ class _Thinner:
         w = self.points[keep[corner]]
         before, after = self.points[keep[corner - 1]], self.points[keep[corner + 1]]
         cut = self._cut(keep, corner)
-        incoming, outgoing = w - before, after - w
-        u_in = incoming / np.linalg.norm(incoming)
-        u_out = outgoing / np.linalg.norm(outgoing)
-        turn = math.acos(float(np.clip(u_in @ u_out, -1.0, 1.0)))
-        if turn < 1e-9:
+        u_in = (w - before) / np.linalg.norm(w - before)
+        u_out = (after - w) / np.linalg.norm(after - w)
+        if float(u_in @ u_out) > 1.0 - 1e-12:
             return True
-        if not self.vehicle.vertical_takeoff and cut < self.turn_radius_m * math.tan(turn / 2):
+        if not self.vehicle.vertical_takeoff and not self._turn_fits(u_in, u_out, cut):
             return False
         return self._clear(np.stack((w - cut * u_in, w + cut * u_out)))
+
+    def _turn_fits(self, u_in: FloatArray, u_out: FloatArray, cut: float) -> bool:
+        """Whether a vehicle that cannot slow down turns from u_in to u_out within `cut` of
+        the corner: the horizontal turn on its turning radius, the change of flight-path
+        angle on its vertical radius (each must start no farther than `cut` ahead)."""
+        heading_in = math.atan2(u_in[1], u_in[0])
+        heading_out = math.atan2(u_out[1], u_out[0])
+        turn = abs((heading_out - heading_in + math.pi) % (2 * math.pi) - math.pi)
+        pitch_change = abs(
+            math.atan2(u_out[2], math.hypot(u_out[0], u_out[1]))
+            - math.atan2(u_in[2], math.hypot(u_in[0], u_in[1]))
+        )
+        if max(turn, pitch_change) >= math.pi / 2:
+            return False
+        horizontal = self.vehicle.min_turn_radius_m * math.tan(turn / 2)
+        vertical = self.vehicle.min_vertical_radius_m * math.tan(pitch_change / 2)
+        return max(horizontal, vertical) <= cut
 
     def _cut(self, keep: list[int], corner: int) -> float:
         """Rounding distance at an interior waypoint: the acceptance radius, or half the
