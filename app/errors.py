@@ -303,7 +303,6 @@ class PreconditionFailed(ProblemError):
     title = "If-Match does not match the current building version"
 
 
-
 class TripNotFound(NotFoundError):
     code = "trip_not_found"
     title = "The plan has no such trip"
@@ -318,6 +317,7 @@ class PlanOutdated(ProblemError):
 class MissionNotVerifiable(UnprocessableError):
     code = "mission_not_verifiable"
     title = "No waypoint mission with these options passes the verifier"
+
 
 def problem_response(problem: Problem, headers: dict[str, str] | None = None) -> JSONResponse:
     return JSONResponse(

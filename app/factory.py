@@ -29,6 +29,7 @@ from app.plans.router import router as plans_router
 from app.resources import Resources, build_resources
 from app.settings import Settings
 from app.vehicles.router import router as vehicles_router
+from app.views.router import router as views_router
 
 DESCRIPTION = """Plans safe, flyable, energy-feasible 3D routes for delivery drones in real cities.
 
@@ -90,6 +91,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         paths_router,
         plans_router,
         missions_router,
+        views_router,
     ):
         app.include_router(router)
     return app

@@ -1,0 +1,43 @@
+"""HTTP endpoint of the plan view."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+from fastapi import APIRouter, Depends, Path
+from fastapi.responses import HTMLResponse
+
+from app.auth.deps import DispatcherPrincipal
+from app.deps import ResourcesDep, SessionDep
+from app.errors import problem_responses
+from app.views.page import CONTENT_SECURITY_POLICY, render_page
+from app.views.service import ViewService
+
+router = APIRouter(tags=["views"])
+
+
+def view_service(
+    session: SessionDep, resources: ResourcesDep, principal: DispatcherPrincipal
+) -> ViewService:
+    return ViewService(session, resources, principal.tenant_id)
+
+
+Views = Annotated[ViewService, Depends(view_service)]
+
+
+@router.get(
+    "/v1/plans/{plan_id}/view",
+    response_class=HTMLResponse,
+    responses={
+        200: {"description": "A self-contained HTML page.", "content": {"text/html": {}}},
+        **problem_responses(404, 503),
+    },
+)
+def plan_view(plan_id: Annotated[str, Path(max_length=64)], views: Views) -> HTMLResponse:
+    """The plan in 3D in a browser: the buildings within 150 m of the route extruded to their
+    heights (at most 4,000), restriction volumes, the route coloured by the battery left, the
+    stops with their ETA and parcel, an altitude and battery profile, and the data's
+    attribution. The page needs the key like every endpoint and embeds all its data (deck.gl
+    vendored, no CDN, no basemap): save it and open the file; it makes no request."""
+    page = render_page(plan_id, views.plan_data(plan_id))
+    return HTMLResponse(page, headers={"Content-Security-Policy": CONTENT_SECURITY_POLICY})

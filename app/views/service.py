@@ -1,0 +1,157 @@
+"""The data of a plan's view: the buildings near its route, restriction volumes, the route
+with the battery left along it, the stops, and the altitude and energy profile.
+
+Restriction volumes are not stored yet (the airspace issue): `restriction_volumes` is the one
+hook, returning every volume of the city as `{"id", "polygon": [[lon, lat], ...],
+"floor_m", "ceiling_m"}` (metres above the ground); the page draws whatever it returns.
+"""
+
+from __future__ import annotations
+
+import json
+from typing import Any
+
+import numpy as np
+import shapely
+from sqlalchemy.orm import Session
+
+from app.cities.projection import LocalProjection
+from app.cities.repository import CityRepository
+from app.errors import PlanNotFound
+from app.planning import load_context
+from app.plans.repository import PlanRepository
+from app.plans.schemas import PlanRequest
+from app.resources import Resources
+from core.energy import energy_rates
+from core.model import Vehicle
+
+NEAR_ROUTE_M = 150.0
+"""Buildings within this distance of the route are drawn."""
+MAX_BUILDINGS = 4000
+"""At most this many buildings (the nearest ones) go into a page."""
+VIEW_DECIMALS = 7
+"""About 1 cm: plenty for a picture."""
+
+
+def restriction_volumes(city_id: str) -> list[dict[str, Any]]:
+    """The city's restriction volumes (none until the airspace issue stores them)."""
+    del city_id
+    return []
+
+
+class ViewService:
+    def __init__(self, session: Session, resources: Resources, tenant_id: str) -> None:
+        self.session = session
+        self.resources = resources
+        self.tenant_id = tenant_id
+
+    def plan_data(self, plan_id: str) -> dict[str, Any]:
+        record = PlanRepository(self.session).get(plan_id, self.tenant_id)
+        if record is None:
+            raise PlanNotFound(f"no plan with id {plan_id!r}")
+        city = CityRepository(self.session).get(record.city_id, self.tenant_id)
+        city_name = city.name if city is not None else record.city_id
+        attribution = getattr(city, "attribution", None)
+        request = PlanRequest.model_validate_json(record.request_json)
+        route = json.loads(record.route_json)
+        summary = json.loads(record.summary_json)
+        context = load_context(self.session, self.resources, request, self.tenant_id)
+        legs = [f for f in route["features"] if f["properties"]["kind"] == "leg"]
+        stops = [f for f in route["features"] if f["geometry"]["type"] == "Point"]
+        parcels = {d.id: d.payload_kg for d in request.deliveries}
+        battery_wh = context.vehicle.battery_wh
+        return {
+            "plan_id": record.id,
+            "city": {"id": record.city_id, "name": city_name, "attribution": attribution},
+            "city_version": record.city_version,
+            "summary": summary,
+            "battery_wh": battery_wh,
+            "buildings": self._buildings(legs, context.model),
+            "volumes": restriction_volumes(record.city_id),
+            "legs": [
+                _leg(leg, stops, context.vehicle, battery_wh, context.model.projection)
+                for leg in legs
+            ],
+            "stops": [_stop(stop, parcels) for stop in stops],
+        }
+
+    def _buildings(self, legs: list[dict[str, Any]], model: Any) -> list[dict[str, Any]]:
+        if not legs:
+            return []
+        projection = model.projection
+        lines = []
+        for leg in legs:
+            coordinates = np.asarray(leg["geometry"]["coordinates"], dtype=float)
+            x, y = projection.to_local(coordinates[:, 0], coordinates[:, 1])
+            lines.append(shapely.linestrings(np.column_stack([x, y])))
+        route = shapely.union_all(lines)
+        prisms = model.index.prisms
+        near = prisms.tree.query(route, predicate="dwithin", distance=NEAR_ROUTE_M)
+        if len(near) > MAX_BUILDINGS:
+            distances = shapely.distance(prisms.footprints[near], route)
+            near = near[np.argsort(distances, kind="stable")[:MAX_BUILDINGS]]
+        footprints = projection.geometries_to_wgs84(prisms.footprints[np.sort(near)])
+        result = []
+        for index, footprint in zip(np.sort(near), footprints, strict=True):
+            for polygon in getattr(footprint, "geoms", [footprint]):
+                ring = np.round(np.asarray(polygon.exterior.coords)[:, :2], VIEW_DECIMALS)
+                result.append(
+                    {
+                        "id": prisms.ids[index],
+                        "height_m": float(prisms.heights_m[index]),
+                        "polygon": ring.tolist(),
+                    }
+                )
+        return result
+
+
+def _leg(
+    leg: dict[str, Any],
+    stops: list[dict[str, Any]],
+    vehicle: Vehicle,
+    battery_wh: float,
+    projection: LocalProjection,
+) -> dict[str, Any]:
+    """The leg's positions with the battery left at each one: the energy used since the last
+    charge on leaving its first stop, plus the energy (core.energy, the planner's own formula)
+    of the samples flown so far with the leg's payload on board."""
+    properties = leg["properties"]
+    coordinates = np.asarray(leg["geometry"]["coordinates"], dtype=float)
+    origin = next(
+        s
+        for s in stops
+        if s["properties"]["trip"] == properties["trip"]
+        and s["properties"]["stop"] == properties["leg"]
+    )
+    charged = origin["properties"]["kind"] in ("depot", "charging_station")
+    used_wh = 0.0 if charged else float(origin["properties"]["energy_since_charge_wh"])
+    rates = energy_rates(vehicle, float(properties["payload_kg"]))
+    x, y = projection.to_local(coordinates[:, 0], coordinates[:, 1])
+    steps = np.column_stack([np.diff(x), np.diff(y), np.diff(coordinates[:, 2])])
+    step_wh = [rates.segment_wh(float(np.hypot(dx, dy)), float(dz)) for dx, dy, dz in steps]
+    cumulative = np.concatenate(([0.0], np.cumsum(step_wh)))
+    left = np.clip(1.0 - (used_wh + cumulative) / battery_wh, 0.0, 1.0)
+    along = np.concatenate(([0.0], np.cumsum(np.linalg.norm(steps, axis=1))))
+    return {
+        "trip": properties["trip"],
+        "leg": properties["leg"],
+        "from_id": properties["from_id"],
+        "to_id": properties["to_id"],
+        "path": np.round(coordinates, VIEW_DECIMALS).tolist(),
+        "battery_left": np.round(left, 4).tolist(),
+        "distance_m": np.round(along, 1).tolist(),
+    }
+
+
+def _stop(stop: dict[str, Any], parcels: dict[str, float]) -> dict[str, Any]:
+    properties = stop["properties"]
+    return {
+        "id": properties["id"],
+        "kind": properties["kind"],
+        "trip": properties["trip"],
+        "stop": properties["stop"],
+        "position": stop["geometry"]["coordinates"][:2],
+        "eta_s": properties["arrival_s"],
+        "parcel_kg": parcels.get(properties["id"]) if properties["kind"] == "customer" else None,
+        "energy_since_charge_wh": properties["energy_since_charge_wh"],
+    }
