@@ -10,7 +10,7 @@ from fastapi.responses import Response
 from app.auth.deps import DispatcherPrincipal
 from app.deps import ResourcesDep, SessionDep
 from app.errors import problem_responses
-from app.missions.schemas import MissionQuery
+from app.missions.schemas import MissionFormat, MissionQuery
 from app.missions.service import MEDIA_TYPES, ZIP_MEDIA_TYPE, MissionFile, MissionService
 from app.paths.schemas import PathRequest
 
@@ -33,8 +33,10 @@ MISSION_RESPONSES: dict[int | str, dict[str, Any]] = {
         "X-Mission-Max-Deviation-M, X-Mission-Min-Clearance-M (verified), X-City-Version (the "
         "building version it was verified in).",
         "content": {
-            media_type: {"schema": {"type": "string"}}
-            for media_type in (*MEDIA_TYPES.values(), ZIP_MEDIA_TYPE)
+            MEDIA_TYPES[MissionFormat.QGC]: {"schema": {"type": "object"}},
+            MEDIA_TYPES[MissionFormat.MAVLINK]: {"schema": {"type": "string"}},
+            MEDIA_TYPES[MissionFormat.KML]: {"schema": {"type": "string"}},
+            ZIP_MEDIA_TYPE: {"schema": {"type": "string", "format": "binary"}},
         },
     },
     **problem_responses(400, 404, 409, 422, 503),
