@@ -19,6 +19,7 @@ from app.cities.router import router as cities_router
 from app.db.migrate import upgrade_to_head
 from app.errors import document_problems, install_handlers
 from app.idempotency.service import purge_expired
+from app.missions.router import router as missions_router
 from app.ops.access_log import AccessLog, configure_logging
 from app.ops.body_limit import BodyLimit
 from app.ops.metrics import Metrics, RequestTimer
@@ -28,6 +29,7 @@ from app.plans.router import router as plans_router
 from app.resources import Resources, build_resources
 from app.settings import Settings
 from app.vehicles.router import router as vehicles_router
+from app.views.router import router as views_router
 
 DESCRIPTION = """Plans safe, flyable, energy-feasible 3D routes for delivery drones in real cities.
 
@@ -88,6 +90,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         vehicles_router,
         paths_router,
         plans_router,
+        missions_router,
+        views_router,
     ):
         app.include_router(router)
     return app
