@@ -41,9 +41,9 @@ def _ring(
     return [[round(float(a), 8), round(float(b), 8)] for a, b in zip(lon, lat, strict=True)]
 
 
-def demo_buildings(center: tuple[float, float] = DEMO_CENTER) -> dict[str, Any]:
+def demo_buildings() -> dict[str, Any]:
     """The demo city's buildings as a GeoJSON FeatureCollection (property `height`, m)."""
-    projection = LocalProjection(*center)
+    projection = LocalProjection(*DEMO_CENTER)
     features = []
     origin_x = -SPACING_M * (COLUMNS - 1) / 2
     origin_y = -SPACING_M * (ROWS - 1) / 2
@@ -67,9 +67,9 @@ def demo_buildings(center: tuple[float, float] = DEMO_CENTER) -> dict[str, Any]:
     return {"type": "FeatureCollection", "features": features}
 
 
-def demo_stations(center: tuple[float, float] = DEMO_CENTER) -> dict[str, Any]:
+def demo_stations() -> dict[str, Any]:
     """Three charging stations in the streets between blocks."""
-    projection = LocalProjection(*center)
+    projection = LocalProjection(*DEMO_CENTER)
     crossings = [
         (-SPACING_M * 2, -SPACING_M * 1.5),
         (SPACING_M * 0.5, SPACING_M * 1.5),

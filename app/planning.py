@@ -111,19 +111,10 @@ def prepare_layer(model: CityModel, safety_distance_m: float, deadline: float) -
     return remaining
 
 
-def check_payload(payload_kg: float, vehicle: Vehicle, item_id: str | None = None) -> None:
+def check_payload(payload_kg: float, vehicle: Vehicle) -> None:
     if payload_kg > vehicle.max_payload_kg:
         raise PayloadTooHeavy(
-            f"payload {payload_kg:g} kg exceeds the vehicle's {vehicle.max_payload_kg:g} kg",
-            [
-                ErrorItem(
-                    id=item_id,
-                    reason="payload_exceeds_capacity",
-                    message="payload above max_payload_kg",
-                )
-            ]
-            if item_id
-            else None,
+            f"payload {payload_kg:g} kg exceeds the vehicle's {vehicle.max_payload_kg:g} kg"
         )
 
 

@@ -22,9 +22,9 @@ RADIUS_M = 10.0
 PITCH_RAD = math.radians(30.0)
 
 
-def configurations(n: int, seed: int = 0) -> list[tuple[Configuration, Configuration]]:
+def configurations(n: int) -> list[tuple[Configuration, Configuration]]:
     """A third each: level legs, gentle climbs/descents, and steep ones (close, large dz)."""
-    rng = random.Random(seed)
+    rng = random.Random(0)
     out = []
     for i in range(n):
         kind = i % 3

@@ -45,10 +45,10 @@ DEFAULT_HEIGHT_M = 30.0
 SEED = 2024
 
 
-def load_marunouchi(path: Path = DATA) -> list[Building]:
+def load_marunouchi() -> list[Building]:
     """Buildings of the GeoJSON file in local metres (azimuthal equidistant about its centre);
     invalid outlines repaired, a missing height taken as `DEFAULT_HEIGHT_M`."""
-    features = json.loads(path.read_text())["features"]
+    features = json.loads(DATA.read_text())["features"]
     geometries = [shape(f["geometry"]) for f in features]
     lon0, lat0 = shapely.union_all([g.envelope for g in geometries]).centroid.coords[0]
     to_local = Transformer.from_crs(

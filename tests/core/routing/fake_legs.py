@@ -36,7 +36,7 @@ class FakeLegPlanner:
         self,
         start: tuple[float, float, float],
         goal: tuple[float, float, float],
-        obstacles: object,
+        obstacles: object,  # noqa: ARG002 (the leg planner's signature)
         vehicle: Vehicle,
         params: PlanningParams,
         payload_kg: float,
