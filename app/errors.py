@@ -4,21 +4,31 @@ Every failure a client can see is a `ProblemError` with an HTTP status and a sta
 one handler installed by `install_handlers` turns it into ``application/problem+json``. Request
 validation errors from FastAPI and unexpected exceptions are mapped to the same shape, so a
 client never has to parse two error formats.
+
+Each code is a problem type (RFC 9457 section 3.1.1): its `type` is `/problems/{code}`, a
+reference the service resolves itself, where a short page says what the problem means and what
+to do (`app/problems/`). Every subclass with a `code` of its own registers its type in
+`CATALOGUE`; the planner's leg failures, which share `PlanningFailed`, are registered by name.
 """
 
 from __future__ import annotations
 
 import logging
-from typing import Any
+from dataclasses import dataclass
+from typing import Any, ClassVar
 
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
-from pydantic import BaseModel, Field
+from pydantic import BaseModel, ConfigDict, Field
 from sqlalchemy.exc import DBAPIError, InterfaceError, OperationalError
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
 PROBLEM_MEDIA_TYPE = "application/problem+json"
+PROBLEM_TYPE_PREFIX = "/problems/"
+"""Problem types are full-path references (`/problems/no_path`), resolved against the service
+that answered: RFC 9457 3.1.1 asks relative types to carry the full path. Not absolute URIs
+built from the request's Host, which a proxy or a client could change."""
 
 logger = logging.getLogger(__name__)
 
@@ -37,10 +47,75 @@ class ErrorItem(BaseModel):
     message: str = Field(description="Human-readable explanation.")
 
 
+@dataclass(frozen=True)
+class ProblemType:
+    """One entry of the catalogue: what `GET /problems/{code}` shows."""
+
+    code: str
+    status: int
+    title: str
+    meaning: str
+    remedy: str
+
+    @property
+    def uri(self) -> str:
+        return problem_type_uri(self.code)
+
+
+CATALOGUE: dict[str, ProblemType] = {}
+"""Every problem code the service answers, by code."""
+
+DEFAULT_REMEDIES = {
+    400: "Fix the request as `detail` says.",
+    404: "Check the URL and the ids in it.",
+    409: "Retry later, or change the resource's state first.",
+    422: "Fix the request as `detail` and `errors` say.",
+    500: "Retry later; quote the `X-Request-ID` header of the answer when you report it.",
+    503: "Retry after the `Retry-After` header's seconds.",
+}
+
+
+def problem_type_uri(code: str) -> str:
+    return f"{PROBLEM_TYPE_PREFIX}{code}"
+
+
+def register_problem(code: str, status: int, title: str, meaning: str, remedy: str) -> None:
+    """Add a code to the catalogue; a code means one thing, so it is registered once."""
+    if code in CATALOGUE:
+        raise ValueError(f"problem code {code!r} is registered twice")
+    CATALOGUE[code] = ProblemType(code, status, title, meaning, remedy)
+
+
 class Problem(BaseModel):
     """RFC 9457 problem details, with the service's stable `code` as an extension member."""
 
-    type: str = "about:blank"
+    model_config = ConfigDict(
+        json_schema_extra={
+            "examples": [
+                {
+                    "type": "/problems/start_in_safety_zone",
+                    "title": "The start lies inside a building's safety zone",
+                    "status": 422,
+                    "code": "start_in_safety_zone",
+                    "detail": "the start is 3.20 m from building 'block-3-1', inside the safety "
+                    "distance of 5 m",
+                    "errors": [
+                        {
+                            "id": "block-3-1",
+                            "reason": "start_in_safety_zone",
+                            "message": "the start is inside the safety zone",
+                        }
+                    ],
+                }
+            ]
+        }
+    )
+
+    type: str = Field(
+        description="The problem type, `/problems/{code}` (resolve it against the service): a "
+        "short page saying what the problem means and what to do.",
+        json_schema_extra={"format": "uri-reference"},
+    )
     title: str
     status: int
     code: str = Field(description="Stable error code, e.g. `city_not_found`, `no_path`.")
@@ -49,11 +124,19 @@ class Problem(BaseModel):
 
 
 class ProblemError(Exception):
-    """Base of every error the API reports. Subclasses fix `status`, `code` and `title`."""
+    """Base of every error the API reports. Subclasses fix `status`, `code` and `title`, and
+    say what the problem means and what to do about it (`meaning`, `remedy`: the problem type's
+    page; a subclass without them gets its docstring and a remedy by status)."""
 
     status: int = 500
     code: str = "internal_error"
     title: str = "Internal server error"
+    meaning: ClassVar[str] = (
+        "The service failed in a way it did not foresee. It is a bug; nothing partial was stored."
+    )
+    remedy: ClassVar[str] = (
+        "Retry later; quote the `X-Request-ID` header of the answer when you report it."
+    )
 
     def __init__(
         self,
@@ -66,8 +149,14 @@ class ProblemError(Exception):
         self.errors = errors
         self.headers = headers
 
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        if "code" in cls.__dict__:
+            _register_class(cls)
+
     def problem(self) -> Problem:
         return Problem(
+            type=problem_type_uri(self.code),
             title=self.title,
             status=self.status,
             code=self.code,
@@ -76,78 +165,145 @@ class ProblemError(Exception):
         )
 
 
+def _register_class(cls: type[ProblemError]) -> None:
+    """Register a class's code with the text it declares itself (not what it inherits)."""
+    own = cls.__dict__
+    meaning = own.get("meaning") or " ".join((cls.__doc__ or cls.title).split())
+    remedy = own.get("remedy") or DEFAULT_REMEDIES.get(cls.status, DEFAULT_REMEDIES[422])
+    register_problem(cls.code, cls.status, cls.title, meaning, remedy)
+
+
+_register_class(ProblemError)
+
+
 class NotFoundError(ProblemError):
     status = 404
     code = "not_found"
     title = "Not found"
+    meaning = (
+        "No resource answers at this URL, or it belongs to another tenant (which looks exactly the "
+        "same)."
+    )
+    remedy = "Check the URL and the id; ids come from the answers that created the resources."
 
 
 class CityNotFound(NotFoundError):
     code = "city_not_found"
     title = "City not found"
+    meaning = "No city with this id exists in the tenant of your API key."
+    remedy = "Check `city_id`; list your cities with `GET /v1/cities`."
 
 
 class VehicleNotFound(NotFoundError):
     code = "vehicle_not_found"
     title = "Vehicle not found"
+    meaning = "No vehicle with this id exists in the tenant of your API key."
+    remedy = (
+        "Check `vehicle_id`; list your vehicles with `GET /v1/vehicles`, or send an inline "
+        "`vehicle` profile."
+    )
 
 
 class PlanNotFound(NotFoundError):
     code = "plan_not_found"
     title = "Plan not found"
+    meaning = "No plan with this id exists in the tenant of your API key."
+    remedy = (
+        "Check the plan id from the `Location` header or the `id` of the answer to `POST "
+        "/v1/plans`."
+    )
 
 
 class MalformedJson(ProblemError):
     status = 400
     code = "malformed_json"
     title = "Request body is not valid JSON"
+    meaning = (
+        "The body is not valid JSON (RFC 8259): a syntax error, NaN, Infinity or a number out of "
+        "range."
+    )
+    remedy = "Send well-formed JSON with finite numbers; `detail` says where parsing failed."
 
 
 class UnprocessableError(ProblemError):
     status = 422
     code = "validation_error"
     title = "Request is not valid"
+    meaning = (
+        "The request is well-formed JSON but breaks the schema: a missing or unknown field, a "
+        "wrong type, or a value out of bounds."
+    )
+    remedy = (
+        "Fix each field listed in `errors` (`field` is its location); the OpenAPI document gives "
+        "every bound."
+    )
 
 
 class InvalidGeoJson(UnprocessableError):
     code = "invalid_geojson"
     title = "Body is not a GeoJSON document of the expected type"
+    meaning = "The body is not a GeoJSON FeatureCollection with a `features` array."
+    remedy = "Send a FeatureCollection (RFC 7946)."
 
 
 class InvalidFeatures(UnprocessableError):
     code = "invalid_features"
     title = "Some features are invalid; nothing was stored"
+    meaning = "Some features of the upload are invalid, so nothing was stored."
+    remedy = (
+        "Fix the features listed in `errors` (`index`, `id`, `reason`), or pass `on_invalid=skip` "
+        "to store the valid ones."
+    )
 
 
 class NoValidFeatures(UnprocessableError):
     code = "no_valid_features"
     title = "No feature is valid; nothing was stored"
+    meaning = (
+        "With `on_invalid=skip`, not one feature of the upload was valid, so nothing was stored."
+    )
+    remedy = "Fix the features listed in `errors`."
 
 
 class InvalidCursor(UnprocessableError):
     code = "invalid_cursor"
     title = "Pagination cursor is not valid"
+    meaning = (
+        "The pagination cursor is not one the service issued, or the version it belongs to no "
+        "longer exists."
+    )
+    remedy = "Start again from the first page and follow `next_cursor`."
 
 
 class InvalidVehicle(UnprocessableError):
     code = "invalid_vehicle"
     title = "Vehicle profile is not valid"
+    meaning = (
+        "The vehicle profile is inconsistent (for instance a payload the battery cannot lift)."
+    )
+    remedy = "Fix the profile as `detail` says."
 
 
 class PayloadTooHeavy(UnprocessableError):
     code = "payload_exceeds_capacity"
     title = "Payload exceeds the vehicle's maximum payload"
+    meaning = "The payload is heavier than the vehicle's `max_payload_kg`."
+    remedy = "Lighten the payload or choose a vehicle that can carry it."
 
 
 class OutsideCity(UnprocessableError):
     code = "outside_city"
     title = "Position is too far from the city centre"
+    meaning = "A position lies farther from the city centre than PLANNER_MAX_CITY_RADIUS_M."
+    remedy = "Check the position (GeoJSON order is [lon, lat]) and the city it is sent to."
 
 
 class CityNotReady(ProblemError):
     status = 409
     code = "city_has_no_center"
     title = "City has no centre yet: give one at creation or upload buildings first"
+    meaning = "The city has no centre yet, so no position can be projected in it."
+    remedy = "Give `center` when creating the city, or upload its buildings first."
 
 
 class PlanningFailed(UnprocessableError):
@@ -155,42 +311,98 @@ class PlanningFailed(UnprocessableError):
 
     code = "no_path"
     title = "No safe path"
+    meaning = (
+        "The planner found no safe path between the two positions within the ceiling and safety "
+        "distance."
+    )
+    remedy = (
+        "Check the positions; raise `max_altitude_m` or lower `safety_distance_m` if your "
+        "operation allows it."
+    )
 
     def __init__(self, code: str, detail: str, errors: list[ErrorItem] | None = None) -> None:
         super().__init__(detail, errors)
         self.code = code
+        self.title = CATALOGUE[code].title
+
+
+register_problem(
+    "start_in_safety_zone",
+    422,
+    "The start lies inside a building's safety zone",
+    "The start lies inside a building's safety zone (footprint grown by the safety distance); "
+    "`errors` names the building.",
+    "Move the start out of the zone, or start above the roof with a height.",
+)
+register_problem(
+    "goal_in_safety_zone",
+    422,
+    "The goal lies inside a building's safety zone",
+    "The goal lies inside a building's safety zone (footprint grown by the safety distance); "
+    "`errors` names the building.",
+    "Move the goal out of the zone, or end above the roof with a height.",
+)
+register_problem(
+    "above_max_altitude",
+    422,
+    "The flight would reach the altitude ceiling",
+    "A position, or the flight needed around a building, is at or above the ceiling "
+    "`max_altitude_m`.",
+    "Lower the position or raise `max_altitude_m`.",
+)
 
 
 class TooManyDeliveries(UnprocessableError):
     code = "too_many_deliveries"
     title = "Too many deliveries in one plan"
+    meaning = "The plan has more deliveries than PLANNER_MAX_DELIVERIES_PER_PLAN."
+    remedy = "Split the job into several plans."
 
 
 class DuplicateDeliveryId(UnprocessableError):
     code = "duplicate_delivery_id"
     title = "Delivery ids must be unique"
+    meaning = "Two deliveries of the plan share an id; `errors` lists the later ones."
+    remedy = "Give every delivery a unique `id`."
 
 
 class DepotInSafetyZone(UnprocessableError):
     code = "depot_in_safety_zone"
     title = "The depot lies inside a building's safety zone"
+    meaning = "The depot lies inside a building's safety zone; `errors` names the building."
+    remedy = "Move the depot out of the zone."
 
 
 class PlanningTimeout(UnprocessableError):
     code = "planning_timeout"
     title = "Planning ran out of its time budget"
+    meaning = (
+        "Planning ran out of its time budget (PLANNER_PLANNING_TIME_BUDGET_S) before a verified "
+        "answer; nothing partial is returned."
+    )
+    remedy = (
+        "Retry with fewer deliveries or positions closer together; the operator can raise the "
+        "budget."
+    )
 
 
 class CityIndexBuilding(ProblemError):
     status = 503
     code = "city_index_building"
     title = "The city's obstacle index is still being built"
+    meaning = "The obstacle index of the city's current building version is still being built."
+    remedy = "Retry after the `Retry-After` header's seconds."
 
 
 class NotReady(ProblemError):
     status = 503
     code = "not_ready"
     title = "Service not ready"
+    meaning = (
+        "The service cannot serve yet: its database is unreachable or not migrated to this code's "
+        "revision."
+    )
+    remedy = "Retry after `Retry-After`; operators: check the database and run the migrations."
 
 
 DATABASE_RETRY_AFTER_S = 5
@@ -202,6 +414,8 @@ class DatabaseUnavailable(ProblemError):
     status = 503
     code = "database_unavailable"
     title = "The database cannot be reached; retry later"
+    meaning = "The database did not answer; nothing was changed."
+    remedy = "Retry after the `Retry-After` header's seconds."
 
     def __init__(self, detail: str | None = None) -> None:
         super().__init__(detail, headers={"Retry-After": str(DATABASE_RETRY_AFTER_S)})
@@ -211,6 +425,8 @@ class PlannerBusy(ProblemError):
     status = 503
     code = "planner_busy"
     title = "Every planning slot is busy; retry later"
+    meaning = "Every planning slot stayed busy for PLANNER_PLANNING_QUEUE_WAIT_S."
+    remedy = "Retry after the `Retry-After` header's seconds."
 
 
 class Unauthenticated(ProblemError):
@@ -219,6 +435,8 @@ class Unauthenticated(ProblemError):
     status = 401
     code = "unauthenticated"
     title = "An API key is required: send `Authorization: Bearer <key>`"
+    meaning = "The request carries no API key."
+    remedy = "Send `Authorization: Bearer <key>`; keys come from an admin (`POST /v1/keys`)."
 
     def __init__(self, detail: str | None = None) -> None:
         super().__init__(detail, headers={"WWW-Authenticate": 'Bearer realm="planner"'})
@@ -230,6 +448,8 @@ class InvalidToken(ProblemError):
     status = 401
     code = "invalid_token"
     title = "The API key is not valid"
+    meaning = "The API key is malformed, unknown or revoked."
+    remedy = "Check the key; ask an admin for a new one."
 
     def __init__(self, detail: str | None = None) -> None:
         super().__init__(
@@ -242,6 +462,14 @@ class Forbidden(ProblemError):
     status = 403
     code = "forbidden"
     title = "The API key's role may not do this"
+    meaning = (
+        "The API key's role may not call this endpoint (`WWW-Authenticate` says "
+        "`insufficient_scope`)."
+    )
+    remedy = (
+        "Use a key of a role that may: operators manage cities, buildings, stations and vehicles; "
+        "dispatchers plan; admins manage keys."
+    )
 
     def __init__(self, detail: str | None = None) -> None:
         super().__init__(
@@ -253,54 +481,102 @@ class Forbidden(ProblemError):
 class KeyNotFound(NotFoundError):
     code = "key_not_found"
     title = "API key not found"
+    meaning = "No API key with this id exists."
+    remedy = "List keys with `GET /v1/keys`."
 
 
 class PayloadTooLarge(ProblemError):
     status = 413
     code = "payload_too_large"
     title = "Request body is too large"
+    meaning = (
+        "The request body is larger than the endpoint's limit (PLANNER_MAX_UPLOAD_BYTES for "
+        "uploads, PLANNER_MAX_REQUEST_BYTES otherwise)."
+    )
+    remedy = "Send a smaller body; split large jobs."
 
 
 class InvalidCharacters(UnprocessableError):
     code = "invalid_characters"
     title = "The request contains characters the service does not accept"
+    meaning = "The request contains a NUL character, which no field of this API accepts."
+    remedy = "Remove NUL characters (`\\u0000`) from the path, query and body."
 
 
 class TooManyBuildings(UnprocessableError):
     code = "too_many_buildings"
     title = "Too many buildings in one upload"
+    meaning = "The upload has more features than PLANNER_MAX_BUILDINGS_PER_CITY."
+    remedy = "Upload a smaller area, or ask the operator to raise the limit."
 
 
 class TooManyVertices(UnprocessableError):
     code = "too_many_vertices"
     title = "A building has too many vertices"
+    meaning = (
+        "A building has more positions than PLANNER_MAX_VERTICES_PER_BUILDING; `errors` lists "
+        "which."
+    )
+    remedy = "Simplify those outlines."
 
 
 class TooManyStations(UnprocessableError):
     code = "too_many_stations"
     title = "Too many charging stations in one city"
+    meaning = "The upload has more charging stations than PLANNER_MAX_STATIONS_PER_CITY."
+    remedy = "Upload fewer stations."
 
 
 class UnsupportedSafetyDistance(UnprocessableError):
     code = "unsupported_safety_distance"
     title = "safety_distance_m must be one of the configured values"
+    meaning = "`safety_distance_m` is not one of the configured PLANNER_SAFETY_DISTANCES_M."
+    remedy = "Use one of the values `detail` lists."
 
 
 class IdempotencyKeyReused(UnprocessableError):
     code = "idempotency_key_reused"
     title = "This Idempotency-Key was used with a different request body"
+    meaning = "This Idempotency-Key was already used with a different request body."
+    remedy = "Use a new key for a new request; resend the same body to get the first answer again."
 
 
 class IdempotencyInProgress(ProblemError):
     status = 409
     code = "idempotency_request_in_progress"
     title = "A request with this Idempotency-Key is still being processed"
+    meaning = "A request with this Idempotency-Key is still being planned."
+    remedy = "Retry after the `Retry-After` header's seconds to get its answer."
+
+
+class MethodNotAllowed(ProblemError):
+    status = 405
+    code = "method_not_allowed"
+    title = "Method not allowed"
+    meaning = "The URL exists but does not answer this HTTP method."
+    remedy = "Use one of the methods the `Allow` header lists; the OpenAPI document has them all."
+
+
+class HttpError(ProblemError):
+    status = 400
+    code = "http_error"
+    title = "HTTP error"
+    meaning = (
+        "The HTTP layer refused the request before the service looked at it; the answer's "
+        "`status` is the HTTP status."
+    )
+    remedy = "Check the request line and headers against the OpenAPI document."
 
 
 class PreconditionFailed(ProblemError):
     status = 412
     code = "precondition_failed"
     title = "If-Match does not match the current building version"
+    meaning = (
+        "If-Match does not list the current building version, so nothing was stored; `ETag` "
+        "carries the current version."
+    )
+    remedy = "Read the current buildings, reconcile, and retry with the new ETag in If-Match."
 
 
 def problem_response(problem: Problem, headers: dict[str, str] | None = None) -> JSONResponse:
@@ -336,7 +612,7 @@ def problem_responses(*statuses: int) -> dict[int | str, dict[str, Any]]:
     }
 
 
-UNGUARDED_PATHS = frozenset({"/healthz"})
+UNGUARDED_PATHS = frozenset({"/healthz", "/problems", "/problems/{code}"})
 """Operations that touch nothing (no database, no key), so they cannot answer 503."""
 
 
@@ -349,6 +625,7 @@ def document_problems(openapi: dict[str, Any]) -> dict[str, Any]:
     schemas = openapi.setdefault("components", {}).setdefault("schemas", {})
     problem = Problem.model_json_schema(ref_template="#/components/schemas/{model}")
     schemas.update(problem.pop("$defs", {}))
+    problem["properties"]["code"]["enum"] = sorted(CATALOGUE)
     schemas["Problem"] = problem
     for path, operations in openapi.get("paths", {}).items():
         for operation in operations.values():
@@ -395,11 +672,10 @@ async def _handle_validation(_request: Request, exc: Exception) -> JSONResponse:
 
 async def _handle_http(_request: Request, exc: Exception) -> JSONResponse:
     assert isinstance(exc, StarletteHTTPException)
-    codes = {400: MalformedJson.code, 404: "not_found", 405: "method_not_allowed"}
+    codes = {400: MalformedJson.code, 404: NotFoundError.code, 405: MethodNotAllowed.code}
+    code = codes.get(exc.status_code, HttpError.code)
     problem = Problem(
-        title=str(exc.detail),
-        status=exc.status_code,
-        code=codes.get(exc.status_code, f"http_{exc.status_code}"),
+        type=problem_type_uri(code), title=str(exc.detail), status=exc.status_code, code=code
     )
     return problem_response(problem, dict(exc.headers) if exc.headers else None)
 

@@ -11,11 +11,13 @@ from typing import Any
 from fastapi import FastAPI
 from fastapi.concurrency import run_in_threadpool
 from sqlalchemy.exc import SQLAlchemyError
+from starlette.middleware.gzip import GZipMiddleware
 
 from app.auth.router import router as keys_router
 from app.auth.service import KeyService
 from app.charging_stations.router import router as stations_router
 from app.cities.router import router as cities_router
+from app.common.openapi import restore_examples
 from app.db.migrate import upgrade_to_head
 from app.errors import document_problems, install_handlers
 from app.idempotency.service import purge_expired
@@ -25,6 +27,7 @@ from app.ops.metrics import Metrics, RequestTimer
 from app.ops.router import router as ops_router
 from app.paths.router import router as paths_router
 from app.plans.router import router as plans_router
+from app.problems.router import router as problems_router
 from app.resources import Resources, build_resources
 from app.settings import Settings
 from app.vehicles.router import router as vehicles_router
@@ -47,7 +50,20 @@ of the key that created it; another tenant's resource answers 404 like a missing
 
 **Faults**: 503 `database_unavailable` with `Retry-After` when the database cannot be reached.
 Every answer carries `X-Request-ID` (the client's, when sane, or a new one).
+
+**Problems**: every error's `type` is `/problems/{code}`, a short page (no key needed) saying
+what the code means and what to do.
+
+**HTTP**: a 201 answer carries `Location` (the new resource's path). Answers over 1 kB are
+gzip-compressed when the request sends `Accept-Encoding: gzip` (`Content-Encoding: gzip`,
+`Vary: Accept-Encoding`).
 """
+
+GZIP_MINIMUM_BYTES = 1024
+"""Answers from this size up are compressed for clients that accept gzip: a route of 21 stops
+is about 1 MB of JSON, and a few hundred bytes are not worth a compressor."""
+GZIP_LEVEL = 6
+"""zlib's default: on route JSON within 1 % of level 9's size at an eighth of its CPU time."""
 
 logger = logging.getLogger(__name__)
 
@@ -79,9 +95,14 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     configure_logging()
     app.add_middleware(RequestTimer, metrics=metrics)
     app.add_middleware(BodyLimit, settings=settings)
+    # Outside the body limit (whose refusals it may compress), inside the access log (which
+    # logs the status and stamps X-Request-ID on compressed answers too). Streams: a chunked
+    # body is compressed chunk by chunk.
+    app.add_middleware(GZipMiddleware, minimum_size=GZIP_MINIMUM_BYTES, compresslevel=GZIP_LEVEL)
     app.add_middleware(AccessLog, enabled=settings.log_requests)
     for router in (
         ops_router,
+        problems_router,
         keys_router,
         cities_router,
         stations_router,
@@ -116,9 +137,10 @@ def _startup_housekeeping(resources: Resources) -> None:
 
 
 class PlannerAPI(FastAPI):
-    """FastAPI whose OpenAPI document declares the problem+json errors the handlers answer."""
+    """FastAPI whose OpenAPI document declares the problem+json errors the handlers answer,
+    with the models' examples as they declare them."""
 
     def openapi(self) -> dict[str, Any]:
         if self.openapi_schema is None:
-            self.openapi_schema = document_problems(super().openapi())
+            self.openapi_schema = restore_examples(document_problems(super().openapi()))
         return self.openapi_schema

@@ -8,6 +8,7 @@ from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
+from app.auth.examples import KEY_CREATE, KEY_CREATED, KEY_OUT
 from app.common.pagination import PageMeta
 
 Role = Literal["admin", "operator", "dispatcher"]
@@ -22,7 +23,7 @@ ROLE_DESCRIPTION = (
 
 
 class KeyCreate(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", json_schema_extra={"examples": [KEY_CREATE]})
 
     role: Role = Field(description=ROLE_DESCRIPTION)
     tenant: str = Field(
@@ -34,6 +35,8 @@ class KeyCreate(BaseModel):
 
 
 class KeyOut(BaseModel):
+    model_config = ConfigDict(json_schema_extra={"examples": [KEY_OUT]})
+
     id: str
     prefix: str = Field(description="The key's first characters, to recognise it in lists.")
     role: Role
@@ -44,6 +47,8 @@ class KeyOut(BaseModel):
 
 
 class KeyCreated(KeyOut):
+    model_config = ConfigDict(json_schema_extra={"examples": [KEY_CREATED]})
+
     key: str = Field(
         description="The secret, shown only in this answer: send it as "
         "`Authorization: Bearer <key>`. Only its SHA-256 hash is stored."
@@ -51,4 +56,8 @@ class KeyCreated(KeyOut):
 
 
 class KeyPage(PageMeta):
+    model_config = ConfigDict(
+        json_schema_extra={"examples": [{"items": [KEY_OUT], "next_cursor": None}]}
+    )
+
     items: list[KeyOut]

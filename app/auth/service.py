@@ -78,6 +78,14 @@ class KeyService:
         next_cursor = items[-1].id if len(rows) > page.limit else None
         return KeyPage(items=items, next_cursor=next_cursor)
 
+    def get(self, key_id: str) -> KeyOut:
+        record = self.repo.key(key_id)
+        if record is None:
+            raise KeyNotFound(f"no key with id {key_id!r}")
+        tenant = self.session.get(Tenant, record.tenant_id)
+        assert tenant is not None
+        return _out(record, tenant.name)
+
     def revoke(self, key_id: str) -> None:
         """Revoke a key; revoking a revoked key is a no-op (DELETE is idempotent)."""
         record = self.repo.key(key_id)

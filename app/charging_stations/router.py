@@ -8,6 +8,7 @@ from fastapi import APIRouter, Depends, Path, Request
 from fastapi.concurrency import run_in_threadpool
 
 from app.auth.deps import OperatorPrincipal, ReaderPrincipal
+from app.charging_stations.examples import STATIONS_UPLOAD
 from app.charging_stations.schemas import (
     STATIONS_BODY_SCHEMA,
     StationCollection,
@@ -43,13 +44,17 @@ StationUploads = Annotated[StationService, Depends(station_writer)]
 
 @router.put(
     "",
+    operation_id="putChargingStations",
     responses=problem_responses(400, 404, 422),
     openapi_extra={
         "requestBody": {
             "required": True,
             "content": {
-                "application/geo+json": {"schema": STATIONS_BODY_SCHEMA},
-                "application/json": {"schema": STATIONS_BODY_SCHEMA},
+                "application/geo+json": {
+                    "schema": STATIONS_BODY_SCHEMA,
+                    "example": STATIONS_UPLOAD,
+                },
+                "application/json": {"schema": STATIONS_BODY_SCHEMA, "example": STATIONS_UPLOAD},
             },
         }
     },
@@ -64,6 +69,11 @@ async def replace_stations(
     return await run_in_threadpool(lambda: stations.replace(city_id, decode_json(body)))
 
 
-@router.get("", response_class=GeoJSONResponse, responses=problem_responses(404, 422))
+@router.get(
+    "",
+    operation_id="getChargingStations",
+    response_class=GeoJSONResponse,
+    responses=problem_responses(404, 422),
+)
 def list_stations(city_id: CityId, stations: Stations, page: Paging) -> StationCollection:
     return stations.page(city_id, page)

@@ -4,8 +4,9 @@ from __future__ import annotations
 
 from typing import Any, Literal
 
-from pydantic import BaseModel, Field
+from pydantic import BaseModel, ConfigDict, Field
 
+from app.charging_stations.examples import STATION_COLLECTION, STATION_UPLOAD_RESULT
 from app.common.geojson import ALTITUDE_REFERENCE, Feature
 
 STATIONS_BODY_SCHEMA: dict[str, Any] = {
@@ -44,12 +45,16 @@ STATIONS_BODY_SCHEMA: dict[str, Any] = {
 
 
 class StationUploadResult(BaseModel):
+    model_config = ConfigDict(json_schema_extra={"examples": [STATION_UPLOAD_RESULT]})
+
     city_id: str
     station_count: int
 
 
 class StationCollection(BaseModel):
     """A page of the city's charging stations: Points with properties `id` and `name`."""
+
+    model_config = ConfigDict(json_schema_extra={"examples": [STATION_COLLECTION]})
 
     type: Literal["FeatureCollection"] = "FeatureCollection"
     altitude_reference: Literal["AGL"] = ALTITUDE_REFERENCE

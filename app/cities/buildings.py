@@ -29,7 +29,7 @@ from app.cities.repository import CityRepository
 from app.cities.schemas import BuildingCollection, BuildingUploadResult
 from app.cities.service import CityService, city_out
 from app.common.etag import if_match_passes, version_etag
-from app.common.geojson import Feature, Geometry
+from app.common.geojson import Feature, Geometry, rfc7946_geometry
 from app.common.pagination import PageParams
 from app.errors import (
     CityIndexBuilding,
@@ -321,7 +321,7 @@ def _building_feature(row: Any, projection: LocalProjection, safety_distance_m: 
     footprint = shapely.from_wkb(footprint_wkb)
     envelope = fit_envelope(Building(footprint, height_m, building_id), safety_distance_m)
     lon, lat = projection.to_wgs84(np.array([envelope.center_x_m]), np.array([envelope.center_y_m]))
-    geometry = shapely.geometry.mapping(shapely.from_wkb(geometry_wkb))
+    geometry = rfc7946_geometry(shapely.from_wkb(geometry_wkb))
     return Feature(
         id=building_id,
         geometry=Geometry(type=geometry["type"], coordinates=geometry["coordinates"]),

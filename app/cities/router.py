@@ -9,6 +9,7 @@ from fastapi.concurrency import run_in_threadpool
 
 from app.auth.deps import OperatorPrincipal, ReaderPrincipal
 from app.cities.buildings import BuildingService
+from app.cities.examples import BUILDINGS_UPLOAD
 from app.cities.geojson_import import HeightRule
 from app.cities.schemas import (
     UPLOAD_BODY_SCHEMA,
@@ -22,7 +23,7 @@ from app.cities.service import CityService
 from app.common.etag import parse_if_match, version_etag
 from app.common.json_body import decode_json
 from app.common.pagination import Paging
-from app.common.responses import GeoJSONResponse
+from app.common.responses import GeoJSONResponse, created
 from app.deps import ResourcesDep, SessionDep
 from app.errors import problem_responses
 
@@ -66,25 +67,38 @@ Buildings = Annotated[BuildingService, Depends(building_reader)]
 BuildingUploads = Annotated[BuildingService, Depends(building_writer)]
 
 
-@router.post("", status_code=status.HTTP_201_CREATED, responses=problem_responses(400, 422))
-def create_city(body: CityCreate, cities: CityAdmin) -> CityOut:
+@router.post(
+    "",
+    operation_id="createCity",
+    status_code=status.HTTP_201_CREATED,
+    responses={
+        **created("The new city; `Location` is its URL.", "/v1/cities/{city_id}"),
+        **problem_responses(400, 422),
+    },
+)
+def create_city(body: CityCreate, cities: CityAdmin, response: Response) -> CityOut:
     """Create a city. Give `center` to fix its local projection now; otherwise the first
     building upload fixes it."""
-    return cities.create(body)
+    city = cities.create(body)
+    response.headers["Location"] = f"{router.prefix}/{city.id}"
+    return city
 
 
-@router.get("", responses=problem_responses(422))
+@router.get("", operation_id="listCities", responses=problem_responses(422))
 def list_cities(cities: Cities, page: Paging) -> CityPage:
     return cities.page(page)
 
 
-@router.get("/{city_id}", responses=problem_responses(404))
+@router.get("/{city_id}", operation_id="getCity", responses=problem_responses(404))
 def get_city(city_id: CityId, cities: Cities) -> CityOut:
     return cities.get(city_id)
 
 
 @router.delete(
-    "/{city_id}", status_code=status.HTTP_204_NO_CONTENT, responses=problem_responses(404)
+    "/{city_id}",
+    operation_id="deleteCity",
+    status_code=status.HTTP_204_NO_CONTENT,
+    responses=problem_responses(404),
 )
 def delete_city(city_id: CityId, cities: CityAdmin) -> None:
     """Delete a city with its buildings, stations and plans."""
@@ -93,6 +107,7 @@ def delete_city(city_id: CityId, cities: CityAdmin) -> None:
 
 @router.put(
     "/{city_id}/buildings",
+    operation_id="putBuildings",
     responses={
         **problem_responses(400, 404, 412, 422),
         200: {
@@ -104,8 +119,11 @@ def delete_city(city_id: CityId, cities: CityAdmin) -> None:
         "requestBody": {
             "required": True,
             "content": {
-                "application/geo+json": {"schema": UPLOAD_BODY_SCHEMA},
-                "application/json": {"schema": UPLOAD_BODY_SCHEMA},
+                "application/geo+json": {
+                    "schema": UPLOAD_BODY_SCHEMA,
+                    "example": BUILDINGS_UPLOAD,
+                },
+                "application/json": {"schema": UPLOAD_BODY_SCHEMA, "example": BUILDINGS_UPLOAD},
             },
         }
     },
@@ -192,6 +210,7 @@ async def upload_buildings(
 
 @router.get(
     "/{city_id}/buildings",
+    operation_id="getBuildings",
     response_class=GeoJSONResponse,
     responses={
         **problem_responses(404, 409, 422),

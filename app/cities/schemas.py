@@ -7,6 +7,7 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
+from app.cities.examples import BUILDING_COLLECTION, CITY_CREATE, CITY_OUT, UPLOAD_RESULT
 from app.common.geojson import ALTITUDE_REFERENCE, Feature, GroundPosition
 from app.common.pagination import PageMeta
 from app.errors import ErrorItem
@@ -19,13 +20,17 @@ CENTER_DESCRIPTION = (
 
 
 class CityCreate(BaseModel):
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+    model_config = ConfigDict(
+        extra="forbid", allow_inf_nan=False, json_schema_extra={"examples": [CITY_CREATE]}
+    )
 
     name: str = Field(min_length=1, max_length=200)
     center: GroundPosition | None = Field(default=None, description=CENTER_DESCRIPTION)
 
 
 class CityOut(BaseModel):
+    model_config = ConfigDict(json_schema_extra={"examples": [CITY_OUT]})
+
     id: str
     name: str
     center: list[float] | None = Field(description=CENTER_DESCRIPTION)
@@ -36,10 +41,16 @@ class CityOut(BaseModel):
 
 
 class CityPage(PageMeta):
+    model_config = ConfigDict(
+        json_schema_extra={"examples": [{"items": [CITY_OUT], "next_cursor": None}]}
+    )
+
     items: list[CityOut]
 
 
 class BuildingUploadResult(BaseModel):
+    model_config = ConfigDict(json_schema_extra={"examples": [UPLOAD_RESULT]})
+
     city_id: str
     version: int = Field(description="The new building version (also the plans' city_version).")
     building_count: int
@@ -57,6 +68,8 @@ class BuildingCollection(BaseModel):
     `envelope`: the elliptic cylinder the planner keeps clear of (`center` [lon, lat], local
     `center_x_m`/`center_y_m`, `semi_major_m`, `semi_minor_m`, `angle_rad` counter-clockwise
     from east, `roof_m`, `safety_distance_m`)."""
+
+    model_config = ConfigDict(json_schema_extra={"examples": [BUILDING_COLLECTION]})
 
     type: Literal["FeatureCollection"] = "FeatureCollection"
     altitude_reference: Literal["AGL"] = ALTITUDE_REFERENCE

@@ -4,14 +4,22 @@ Positions are ``[lon, lat]`` or ``[lon, lat, height]`` in WGS84 degrees; a heigh
 above the ground (AGL), never above the ellipsoid or sea level, and a position without one is on
 the ground. Every FeatureCollection the service returns says so with the foreign member
 ``"altitude_reference": "AGL"``.
+
+What RFC 7946 asks of what the service writes, and the helpers that do it: polygon rings wound
+the right way round (section 3.1.6), a `bbox` over every position (section 5), an `id` on every
+Feature (section 3.2; the callers choose it).
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 from typing import Annotated, Any, Literal
 
+import numpy as np
+import shapely
 from pydantic import AfterValidator, BaseModel, Field
+from shapely.geometry.base import BaseGeometry
 
 ALTITUDE_REFERENCE: Literal["AGL"] = "AGL"
 MAX_POSITION_HEIGHT_M = 10_000.0
@@ -47,6 +55,51 @@ GroundPosition = Annotated[
 ]
 
 
+def rfc7946_geometry(geometry: BaseGeometry) -> dict[str, Any]:
+    """A geometry as a GeoJSON object, polygon exteriors counter-clockwise and holes clockwise
+    (RFC 7946 section 3.1.6). Uploads keep whatever winding they came with (PLATEAU's outlines
+    are all clockwise); only what is written out is re-wound."""
+    mapped: dict[str, Any] = shapely.geometry.mapping(shapely.orient_polygons(geometry))
+    return mapped
+
+
+def _positions(coordinates: Any) -> Iterator[list[float]]:
+    """Every position in a geometry's (nested) coordinates."""
+    if coordinates and isinstance(coordinates[0], (int, float)):
+        yield coordinates
+        return
+    for part in coordinates:
+        yield from _positions(part)
+
+
+def bbox_of(geometries: list[dict[str, Any]]) -> list[float] | None:
+    """The RFC 7946 section 5 bounding box of GeoJSON geometries: [west, south, east, north],
+    or [west, south, low, east, north, high] when any position has a height (one without is on
+    the ground, height 0). A box across the antimeridian has west > east (section 5.2). None
+    when there is no position at all."""
+    positions = [p for geometry in geometries for p in _positions(geometry["coordinates"])]
+    if not positions:
+        return None
+    has_height = any(len(p) == 3 for p in positions)
+    array = np.asarray([p if len(p) == 3 else [p[0], p[1], 0.0] for p in positions], dtype=float)
+    west, east = _longitude_range(array[:, 0])
+    south, north = float(array[:, 1].min()), float(array[:, 1].max())
+    if not has_height:
+        return [west, south, east, north]
+    low, high = float(array[:, 2].min()), float(array[:, 2].max())
+    return [west, south, low, east, north, high]
+
+
+def _longitude_range(lon: np.ndarray) -> tuple[float, float]:
+    """(west, east). A span over 180 degrees means the positions straddle the antimeridian (a
+    city is far smaller than a hemisphere), so the box is taken the short way round."""
+    west, east = float(lon.min()), float(lon.max())
+    if east - west > 180.0:
+        shifted = np.where(lon < 0, lon + 360.0, lon)
+        west, east = float(shifted.min()), float(shifted.max()) - 360.0
+    return west, east
+
+
 class Geometry(BaseModel):
     """Any GeoJSON geometry (documented loosely: the service emits Point, LineString, Polygon
     and MultiPolygon)."""
@@ -57,14 +110,28 @@ class Geometry(BaseModel):
 
 class Feature(BaseModel):
     type: Literal["Feature"] = "Feature"
-    id: str | int | None = None
+    id: str | int = Field(description="The feature's id (RFC 7946 section 3.2).")
     geometry: Geometry | None
     properties: dict[str, Any] | None
 
 
-class FeatureCollection(BaseModel):
-    type: Literal["FeatureCollection"] = "FeatureCollection"
-    altitude_reference: Literal["AGL"] = Field(
-        default=ALTITUDE_REFERENCE, description="Heights are metres above the ground."
+class LineString(BaseModel):
+    """A flown path: [lon, lat, height] positions, height in metres above the ground."""
+
+    type: Literal["LineString"] = "LineString"
+    coordinates: list[Annotated[list[float], Field(min_length=3, max_length=3)]] = Field(
+        min_length=2
     )
-    features: list[Feature]
+
+
+class Point(BaseModel):
+    """A stop on the ground: [lon, lat]."""
+
+    type: Literal["Point"] = "Point"
+    coordinates: list[float] = Field(min_length=2, max_length=3)
+
+
+BBOX_DESCRIPTION = (
+    "RFC 7946 section 5: [west, south, low, east, north, high] over every position (heights m "
+    "AGL; a position without one is on the ground); west > east across the antimeridian."
+)

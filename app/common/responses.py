@@ -1,6 +1,8 @@
-"""Response helpers: GeoJSON media type."""
+"""Response helpers: the GeoJSON media type and the `Location` of created resources."""
 
 from __future__ import annotations
+
+from typing import Any
 
 from fastapi.responses import JSONResponse
 
@@ -9,3 +11,20 @@ GEOJSON_MEDIA_TYPE = "application/geo+json"
 
 class GeoJSONResponse(JSONResponse):
     media_type = GEOJSON_MEDIA_TYPE
+
+
+def created(description: str, example: str) -> dict[int | str, dict[str, Any]]:
+    """The OpenAPI entry of a 201 answer: its `Location` header (RFC 9110 section 10.2.2), a
+    path relative to the service, where the new resource can be read (or deleted)."""
+    return {
+        201: {
+            "description": description,
+            "headers": {
+                "Location": {
+                    "description": f"The new resource, relative to the service: `{example}`.",
+                    "required": True,
+                    "schema": {"type": "string", "format": "uri-reference"},
+                }
+            },
+        }
+    }

@@ -5,7 +5,15 @@ from __future__ import annotations
 
 import time
 
-from prometheus_client import CollectorRegistry, Counter, Gauge, Histogram
+from prometheus_client import (
+    CollectorRegistry,
+    Counter,
+    Gauge,
+    GCCollector,
+    Histogram,
+    PlatformCollector,
+    ProcessCollector,
+)
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 PLANNING_BUCKETS_S = (0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1, 2.5, 5, 10, 20, 30, 60)
@@ -14,6 +22,12 @@ PLANNING_BUCKETS_S = (0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1, 2.5, 5, 10, 2
 class Metrics:
     def __init__(self) -> None:
         self.registry = CollectorRegistry()
+        # What the default registry would show: CPU, memory, open files and start time of the
+        # process (`process_*`), the interpreter (`python_info`) and the garbage collector
+        # (`python_gc_*`).
+        ProcessCollector(registry=self.registry)
+        PlatformCollector(registry=self.registry)
+        GCCollector(registry=self.registry)
         self.request_duration = Histogram(
             "planner_http_request_duration_seconds",
             "HTTP request duration by method, route template and status.",

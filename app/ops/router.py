@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+from typing import Literal
+
 from fastapi import APIRouter, Request, Response
 from prometheus_client import CONTENT_TYPE_LATEST, generate_latest
-from pydantic import BaseModel
+from pydantic import BaseModel, ConfigDict
 from sqlalchemy.exc import SQLAlchemyError
 
 from app.auth.deps import authenticate
@@ -16,21 +18,36 @@ router = APIRouter(tags=["ops"])
 
 
 class Health(BaseModel):
-    status: str
+    model_config = ConfigDict(json_schema_extra={"examples": [{"status": "ok"}]})
+
+    status: Literal["ok"]
 
 
 class Readiness(BaseModel):
-    status: str
+    model_config = ConfigDict(
+        json_schema_extra={"examples": [{"status": "ready", "database_revision": "0003"}]}
+    )
+
+    status: Literal["ready"]
     database_revision: str
 
 
-@router.get("/healthz")
+METRICS_EXAMPLE = """# HELP planner_paths_total POST /v1/paths answers by outcome.
+# TYPE planner_paths_total counter
+planner_paths_total{outcome="ok"} 42.0
+# HELP process_cpu_seconds_total Total user and system CPU time spent in seconds.
+# TYPE process_cpu_seconds_total counter
+process_cpu_seconds_total 12.5
+"""
+
+
+@router.get("/healthz", operation_id="getHealth")
 def healthz() -> Health:
     """Liveness: the process answers. Touches nothing else."""
     return Health(status="ok")
 
 
-@router.get("/readyz", responses=problem_responses(503))
+@router.get("/readyz", operation_id="getReadiness", responses=problem_responses(503))
 def readyz(resources: ResourcesDep) -> Readiness:
     """Readiness: the database answers and is migrated to this code's head revision."""
     retry = {"Retry-After": str(DATABASE_RETRY_AFTER_S)}
@@ -48,9 +65,15 @@ def readyz(resources: ResourcesDep) -> Readiness:
 
 @router.get(
     "/metrics",
+    operation_id="getMetrics",
     response_class=Response,
     responses={
-        200: {"content": {CONTENT_TYPE_LATEST: {}}, "description": "Prometheus text format."},
+        200: {
+            "content": {CONTENT_TYPE_LATEST: {"example": METRICS_EXAMPLE}},
+            "description": "Prometheus text format: the service's metrics, and the process, "
+            "platform and garbage collector collectors (`process_*`, `python_info`, "
+            "`python_gc_*`).",
+        },
         **problem_responses(401),
     },
 )

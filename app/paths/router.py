@@ -27,6 +27,7 @@ Paths = Annotated[PathService, Depends(path_service)]
 
 @router.post(
     "",
+    operation_id="planPath",
     response_model=PathFeature,
     response_class=GeoJSONResponse,
     responses=problem_responses(400, 404, 409, 422, 503),

@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
-from typing import Any, Literal, Self
+from typing import Annotated, Any, Literal, Self
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from app.common.geojson import ALTITUDE_REFERENCE, Geometry, Position
+from app.common.geojson import ALTITUDE_REFERENCE, BBOX_DESCRIPTION, LineString, Position
+from app.paths.examples import PATH_FEATURE, PATH_REQUEST
 from app.vehicles.schemas import VehicleProfile
 from core.model import PlanningParams
 
@@ -55,16 +56,26 @@ class VehicleChoice(BaseModel):
 
 
 class PathRequest(VehicleChoice):
+    model_config = ConfigDict(json_schema_extra={"examples": [PATH_REQUEST]})
+
     start: Position
     goal: Position
     payload_kg: float = Field(default=0.0, ge=0, le=1000, description="Payload on board (kg).")
     options: LegOptions = LegOptions()
 
 
+DecisionAction = Literal["direct", "fly_around", "fly_over", "fly_over_refused"]
+"""What the leg planner decided (`core.model.Decision.action`)."""
+
+
 class DecisionOut(BaseModel):
-    action: str
+    action: DecisionAction = Field(
+        description="direct: the straight path is clear; fly_around: round a building (or, "
+        "with no building_id, round several on the visibility graph); fly_over: over its "
+        "roof; fly_over_refused: flying over would reach the ceiling."
+    )
     building_id: str | None
-    reason: str
+    reason: str = Field(description="For people: where and why.")
 
 
 class PathProperties(BaseModel):
@@ -81,9 +92,18 @@ class PathFeature(BaseModel):
     """A GeoJSON Feature: a LineString of [lon, lat, height] positions (height m AGL) no more
     than 2 m apart, from start to goal, take-off and landing included."""
 
+    model_config = ConfigDict(json_schema_extra={"examples": [PATH_FEATURE]})
+
     type: Literal["Feature"] = "Feature"
+    id: str = Field(
+        description="Derived from the city version and the positions: the same path in the "
+        "same version has the same id."
+    )
+    bbox: Annotated[list[float], Field(min_length=6, max_length=6)] = Field(
+        description=BBOX_DESCRIPTION
+    )
     altitude_reference: Literal["AGL"] = ALTITUDE_REFERENCE
-    geometry: Geometry
+    geometry: LineString
     properties: PathProperties
 
 

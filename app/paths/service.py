@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import hashlib
+import json
 import time
 from typing import Any
 
 from sqlalchemy.orm import Session
 
-from app.common.geojson import ALTITUDE_REFERENCE
+from app.common.geojson import ALTITUDE_REFERENCE, bbox_of
 from app.errors import (
     ErrorItem,
     PlanningFailed,
@@ -83,7 +85,7 @@ class PathService:
                 result.message,
                 [ErrorItem(id=result.building_id, reason=code, message=result.message)],
             )
-        return {
+        feature = {
             "type": "Feature",
             "altitude_reference": ALTITUDE_REFERENCE,
             "geometry": line_string(result.samples, model.projection),
@@ -100,3 +102,16 @@ class PathService:
                 ],
             },
         }
+        return _with_id_and_bbox(feature)
+
+
+def _with_id_and_bbox(feature: dict[str, Any]) -> dict[str, Any]:
+    """The path Feature with its `id` and `bbox` (RFC 7946 sections 3.2 and 5). Paths are not
+    stored, so the id is derived from what identifies the answer (the city version and the
+    positions): the same path in the same version has the same id."""
+    properties = feature["properties"]
+    identity = json.dumps(
+        [properties["city_id"], properties["city_version"], feature["geometry"]["coordinates"]]
+    )
+    path_id = "path-" + hashlib.sha256(identity.encode()).hexdigest()[:20]
+    return {"type": "Feature", "id": path_id, "bbox": bbox_of([feature["geometry"]]), **feature}

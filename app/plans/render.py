@@ -5,7 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 from app.cities.projection import LocalProjection
-from app.common.geojson import ALTITUDE_REFERENCE
+from app.common.geojson import ALTITUDE_REFERENCE, bbox_of
 from app.paths.geometry import line_string, point
 from core.routing.types import DeliveryPlan
 
@@ -72,8 +72,30 @@ def route(plan: DeliveryPlan, projection: LocalProjection) -> dict[str, Any]:
                     },
                 }
             )
-    return {
+    collection = {
         "type": "FeatureCollection",
         "altitude_reference": ALTITUDE_REFERENCE,
         "features": features,
     }
+    return with_ids_and_bbox(collection)
+
+
+def with_ids_and_bbox(route: dict[str, Any]) -> dict[str, Any]:
+    """The route with an `id` on every feature (`trip0-leg1`, `trip0-stop2`: the same stop
+    can appear in several trips, so its own id is not unique) and its `bbox` (RFC 7946
+    sections 3.2 and 5). Idempotent, so plans stored before routes carried them are completed
+    when read."""
+    features = []
+    for feature in route["features"]:
+        properties = feature["properties"]
+        if properties["kind"] == "leg":
+            feature_id = f"trip{properties['trip']}-leg{properties['leg']}"
+        else:
+            feature_id = f"trip{properties['trip']}-stop{properties['stop']}"
+        features.append({"type": "Feature", "id": feature_id, **feature})
+    finished = {key: value for key, value in route.items() if key != "features"}
+    bbox = bbox_of([feature["geometry"] for feature in features])
+    if bbox is not None:
+        finished["bbox"] = bbox
+    finished["features"] = features
+    return finished

@@ -8,7 +8,7 @@ from fastapi import APIRouter, Depends, Header, Path, status
 from fastapi.responses import JSONResponse
 
 from app.auth.deps import DispatcherPrincipal
-from app.common.responses import GeoJSONResponse
+from app.common.responses import GeoJSONResponse, created
 from app.deps import ResourcesDep, SessionDep
 from app.errors import PROBLEM_MEDIA_TYPE, problem_responses
 from app.idempotency.service import normalise_key
@@ -41,9 +41,13 @@ IDEMPOTENCY_DESCRIPTION = (
 
 @router.post(
     "",
+    operation_id="createPlan",
     status_code=status.HTTP_201_CREATED,
     response_model=PlanOut,
-    responses=problem_responses(400, 404, 409, 422, 503),
+    responses={
+        **created("The plan; `Location` is its URL.", "/v1/plans/{plan_id}"),
+        **problem_responses(400, 404, 409, 422, 503),
+    },
 )
 def create_plan(
     body: PlanRequest,
@@ -70,21 +74,27 @@ def create_plan(
     `vehicle_not_found`."""
     key = normalise_key(idempotency_key) if idempotency_key is not None else None
     answer = plans.create(body, key or None)
+    headers = {"Idempotent-Replayed": "true"} if answer.replayed else {}
+    if not answer.is_problem:
+        headers["Location"] = f"{router.prefix}/{answer.document['id']}"
     return JSONResponse(
         answer.document,
         status_code=answer.status,
         media_type=PROBLEM_MEDIA_TYPE if answer.is_problem else None,
-        headers={"Idempotent-Replayed": "true"} if answer.replayed else None,
+        headers=headers,
     )
 
 
-@router.get("/{plan_id}", response_model=PlanOut, responses=problem_responses(404))
+@router.get(
+    "/{plan_id}", operation_id="getPlan", response_model=PlanOut, responses=problem_responses(404)
+)
 def get_plan(plan_id: PlanId, plans: Plans) -> JSONResponse:
     return JSONResponse(plans.get(plan_id))
 
 
 @router.get(
     "/{plan_id}/route",
+    operation_id="getPlanRoute",
     response_model=RouteCollection,
     response_class=GeoJSONResponse,
     responses=problem_responses(404),

@@ -3,15 +3,26 @@
 from __future__ import annotations
 
 from datetime import datetime
-from typing import Literal
+from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
-from app.common.geojson import ALTITUDE_REFERENCE, Feature, GroundPosition
+from app.common.geojson import (
+    ALTITUDE_REFERENCE,
+    BBOX_DESCRIPTION,
+    GroundPosition,
+    LineString,
+    Point,
+)
 from app.paths.schemas import LegOptions, VehicleChoice
+from app.plans.examples import PLAN_OUT, PLAN_REQUEST, ROUTE
 from core.routing.engine import DEFAULT_METHOD, METHODS
 
 PlanStatus = Literal["complete", "partial", "infeasible"]
+StopKind = Literal["depot", "customer", "charging_station"]
+"""The API's names of the core's stop kinds (`app.plans.render.STOP_KINDS`)."""
+UnservedReason = Literal["payload_too_heavy", "unreachable", "in_safety_zone", "no_leg"]
+"""The core's reasons (`core.routing.types.UNSERVED_REASONS`)."""
 
 
 class Delivery(BaseModel):
@@ -43,6 +54,8 @@ class PlanOptions(LegOptions):
 
 
 class PlanRequest(VehicleChoice):
+    model_config = ConfigDict(json_schema_extra={"examples": [PLAN_REQUEST]})
+
     depot: GroundPosition
     deliveries: list[Delivery] = Field(
         min_length=1, description="At most PLANNER_MAX_DELIVERIES_PER_PLAN (200 by default)."
@@ -62,22 +75,70 @@ class PlanSummary(BaseModel):
 
 class UnservedDelivery(BaseModel):
     id: str
-    reason: str = Field(description="payload_too_heavy, unreachable, in_safety_zone, no_leg.")
+    reason: UnservedReason = Field(
+        description="payload_too_heavy: heavier than the vehicle carries; unreachable: beyond "
+        "the battery, even via stations; in_safety_zone: inside a building's safety zone; "
+        "no_leg: no safe leg to or from it."
+    )
     message: str
 
 
+class LegProperties(BaseModel):
+    kind: Literal["leg"] = "leg"
+    trip: int = Field(description="Trip index, from 0; a trip starts and ends at the depot.")
+    leg: int = Field(description="Leg index within the trip, from 0.")
+    from_id: str = Field(description="Id of the stop the leg leaves.")
+    to_id: str = Field(description="Id of the stop the leg reaches.")
+    length_m: float
+    energy_wh: float
+    duration_s: float
+    payload_kg: float = Field(description="Load on board while the leg is flown.")
+
+
+class LegFeature(BaseModel):
+    type: Literal["Feature"] = "Feature"
+    id: str = Field(description="`trip{trip}-leg{leg}`, unique in the route.")
+    geometry: LineString
+    properties: LegProperties
+
+
+class StopProperties(BaseModel):
+    kind: StopKind
+    id: str = Field(description="The depot's, delivery's or charging station's id.")
+    trip: int
+    stop: int = Field(description="Stop index within the trip, from 0 (the depot).")
+    arrival_s: float = Field(description="Time since the trip's take-off.")
+    energy_since_charge_wh: float = Field(
+        description="Energy used since the last charge (the depot or a station)."
+    )
+    payload_on_board_kg: float
+
+
+class StopFeature(BaseModel):
+    type: Literal["Feature"] = "Feature"
+    id: str = Field(description="`trip{trip}-stop{stop}`, unique in the route.")
+    geometry: Point
+    properties: StopProperties
+
+
 class RouteCollection(BaseModel):
-    """A LineString per leg (properties: kind "leg", trip, leg, from_id, to_id, length_m,
-    energy_wh, duration_s, payload_kg) and a Point per stop (properties: kind depot, customer
-    or charging_station, id, trip, arrival_s, energy_since_charge_wh, payload_on_board_kg).
-    Heights are metres above the ground."""
+    """A LineString per leg and a Point per stop, trip by trip. Heights are metres above the
+    ground."""
+
+    model_config = ConfigDict(json_schema_extra={"examples": [ROUTE]})
 
     type: Literal["FeatureCollection"] = "FeatureCollection"
     altitude_reference: Literal["AGL"] = ALTITUDE_REFERENCE
-    features: list[Feature]
+    bbox: Annotated[list[float], Field(min_length=6, max_length=6)] | None = Field(
+        default=None,
+        description=BBOX_DESCRIPTION + " Absent when the route is empty (nothing served).",
+    )
+    features: list[LegFeature | StopFeature]
 
 
 class PlanOut(BaseModel):
+    model_config = ConfigDict(json_schema_extra={"examples": [PLAN_OUT]})
+
     id: str
     status: PlanStatus = Field(
         description="complete: all served; partial: some unserved; infeasible: none served."

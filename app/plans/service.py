@@ -206,8 +206,7 @@ class PlanService:
         return _document(self._record(plan_id))
 
     def route(self, plan_id: str) -> dict[str, Any]:
-        route: dict[str, Any] = json.loads(self._record(plan_id).route_json)
-        return route
+        return _stored_route(self._record(plan_id))
 
 
 def _check_unique_ids(request: PlanRequest) -> None:
@@ -238,5 +237,13 @@ def _document(record: PlanRecord) -> dict[str, Any]:
         "created_at": record.created_at.isoformat(),
         "summary": json.loads(record.summary_json),
         "unserved": json.loads(record.unserved_json),
-        "route": json.loads(record.route_json),
+        "route": _stored_route(record),
     }
+
+
+def _stored_route(record: PlanRecord) -> dict[str, Any]:
+    """The stored route; one stored before routes carried feature ids and a bbox gets them."""
+    route: dict[str, Any] = json.loads(record.route_json)
+    if "bbox" in route or not route["features"]:
+        return route
+    return render.with_ids_and_bbox(route)

@@ -9,6 +9,7 @@ from typing import Annotated
 from pydantic import BaseModel, ConfigDict, Field, StrictBool
 
 from app.common.pagination import PageMeta
+from app.vehicles.examples import VEHICLE_CREATE, VEHICLE_OUT
 from core.model import Vehicle
 
 _D = Vehicle()
@@ -67,15 +68,21 @@ class VehicleProfile(BaseModel):
 
 
 class VehicleCreate(VehicleProfile):
+    model_config = ConfigDict(json_schema_extra={"examples": [VEHICLE_CREATE]})
+
     name: str | None = Field(default=None, max_length=200)
 
 
 class VehicleOut(VehicleCreate):
-    model_config = ConfigDict(extra="ignore")
+    model_config = ConfigDict(extra="ignore", json_schema_extra={"examples": [VEHICLE_OUT]})
 
     id: str
     created_at: datetime
 
 
 class VehiclePage(PageMeta):
+    model_config = ConfigDict(
+        json_schema_extra={"examples": [{"items": [VEHICLE_OUT], "next_cursor": None}]}
+    )
+
     items: list[VehicleOut]

@@ -1,0 +1,1 @@
+"""Problem types: the page each error code's `type` URI points at."""
