@@ -4,11 +4,12 @@ read what `unauthenticated` means)."""
 
 from __future__ import annotations
 
+import re
 from html import escape
 
 from fastapi.testclient import TestClient
 
-from app.errors import CATALOGUE
+from app.errors import CATALOGUE, ProblemError
 from tests.app.helpers import assert_problem
 
 
@@ -70,3 +71,17 @@ def test_pages_escape_what_they_show(client: TestClient) -> None:
     assert "<script" not in page and "\x00" not in page
     assert "<code>\\u0000</code>" in page
     assert "The API key&#x27;s role" in client.get("/problems/forbidden").text
+
+
+def _subclasses(cls: type[ProblemError]) -> list[type[ProblemError]]:
+    return [cls, *(s for sub in cls.__subclasses__() for s in _subclasses(sub))]
+
+
+def test_the_catalogue_holds_every_error_class_as_it_declares_itself() -> None:
+    for cls in _subclasses(ProblemError):
+        entry = CATALOGUE[cls.code]
+        assert (entry.status, entry.title) == (cls.status, cls.title), cls
+    for code, entry in CATALOGUE.items():
+        assert re.fullmatch(r"[a-z][a-z0-9_]*", code) and entry.code == code
+        assert entry.meaning and entry.remedy and entry.uri == f"/problems/{code}"
+        assert entry.meaning.isprintable() and entry.remedy.isprintable()
