@@ -18,7 +18,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from app.cities.projection import LocalProjection
 from app.paths.geometry import HEIGHT_DECIMALS, LONLAT_DECIMALS
-from core.mission.items import WINCH_RATE_MPS, ItemKind, Mission, MissionItem, ReleaseMechanism
+from core.mission.items import WINCH_RATE_MPS, ItemKind, Mission, MissionItem
 
 GRIPPER_INSTANCE = 1
 WINCH_INSTANCE = 1
@@ -43,9 +43,7 @@ class MavlinkItem:
         return self.frame == NAVIGATION_FRAME
 
 
-def mavlink_items(
-    mission: Mission, projection: LocalProjection, release: ReleaseMechanism
-) -> list[MavlinkItem]:
+def mavlink_items(mission: Mission, projection: LocalProjection) -> list[MavlinkItem]:
     """The mission's items in order (the home position is not one of them)."""
     xs = np.array([item.x_m for item in mission.items])
     ys = np.array([item.y_m for item in mission.items])

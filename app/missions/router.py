@@ -10,6 +10,7 @@ from fastapi.responses import Response
 from app.auth.deps import DispatcherPrincipal
 from app.deps import ResourcesDep, SessionDep
 from app.errors import problem_responses
+from app.missions.examples import KML, MAVLINK_WPL, QGC_PLAN, ZIP
 from app.missions.schemas import MissionFormat, MissionQuery
 from app.missions.service import MEDIA_TYPES, ZIP_MEDIA_TYPE, MissionFile, MissionService
 from app.paths.schemas import PathRequest
@@ -33,10 +34,13 @@ MISSION_RESPONSES: dict[int | str, dict[str, Any]] = {
         "X-Mission-Max-Deviation-M, X-Mission-Min-Clearance-M (verified), X-City-Version (the "
         "building version it was verified in).",
         "content": {
-            MEDIA_TYPES[MissionFormat.QGC]: {"schema": {"type": "object"}},
-            MEDIA_TYPES[MissionFormat.MAVLINK]: {"schema": {"type": "string"}},
-            MEDIA_TYPES[MissionFormat.KML]: {"schema": {"type": "string"}},
-            ZIP_MEDIA_TYPE: {"schema": {"type": "string", "format": "binary"}},
+            MEDIA_TYPES[MissionFormat.QGC]: {"schema": {"type": "object"}, "example": QGC_PLAN},
+            MEDIA_TYPES[MissionFormat.MAVLINK]: {
+                "schema": {"type": "string"},
+                "example": MAVLINK_WPL,
+            },
+            MEDIA_TYPES[MissionFormat.KML]: {"schema": {"type": "string"}, "example": KML},
+            ZIP_MEDIA_TYPE: {"schema": {"type": "string", "format": "binary"}, "example": ZIP},
         },
     },
     **problem_responses(400, 404, 409, 422, 503),
@@ -63,6 +67,7 @@ def _response(mission: MissionFile) -> Response:
 
 @router.get(
     "/v1/plans/{plan_id}/mission",
+    operation_id="getPlanMission",
     response_class=Response,
     responses=MISSION_RESPONSES,
     description=MISSION_DESCRIPTION,
@@ -76,6 +81,7 @@ def plan_mission(
 
 @router.post(
     "/v1/paths/mission",
+    operation_id="planPathMission",
     response_class=Response,
     responses=MISSION_RESPONSES,
     description="Plans the path exactly as `POST /v1/paths` (same body, same errors), then "

@@ -231,7 +231,7 @@ def _trip_name(name: str, number: int, single: bool) -> str:
 
 def _trip_text(entry: _TripMission, context: PlanningContext, query: MissionQuery) -> str:
     projection = context.model.projection
-    items = mavlink_items(entry.mission, projection, query.payload_release)
+    items = mavlink_items(entry.mission, projection)
     home = home_position(entry.mission, projection)
     if query.format is MissionFormat.QGC:
         document = plan_document(

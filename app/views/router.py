@@ -27,9 +27,18 @@ Views = Annotated[ViewService, Depends(view_service)]
 
 @router.get(
     "/v1/plans/{plan_id}/view",
+    operation_id="getPlanView",
     response_class=HTMLResponse,
     responses={
-        200: {"description": "A self-contained HTML page.", "content": {"text/html": {}}},
+        200: {
+            "description": "A self-contained HTML page.",
+            "content": {
+                "text/html": {
+                    "schema": {"type": "string"},
+                    "example": "<!doctype html><html><head><title>Plan ...</title></head>...",
+                }
+            },
+        },
         **problem_responses(404, 503),
     },
 )
