@@ -20,9 +20,7 @@ USED_WITHOUT_IMPORT = {
     "uvicorn": "the ASGI server: the Dockerfile and scripts/serve.sh run `uvicorn app.main:app`",
     "psycopg": "the PostgreSQL driver SQLAlchemy loads for `postgresql+psycopg://` URLs",
 }
-NOT_YET_USED = {
-    "scipy": "the leg planner's graph searches move to scipy.sparse.csgraph (core/leg/)",
-}
+NOT_YET_USED: dict[str, str] = {}
 """Pinned for work under way; each entry must really be unused, so it is removed the day the
 dependency is imported."""
 
