@@ -230,7 +230,7 @@ def plan_leg(
     depth-first waypoint selection). Returns a verified `LegResult`, or a `LegFailure` with the
     reason and the building involved; never a path that fails verification.
     """
-    began = time.perf_counter()
+    began = time.monotonic()
     deadline = began + params.time_budget_s
     if strategy not in ("energy", "paper"):
         raise ValueError(f"unknown strategy {strategy!r}")
@@ -387,7 +387,7 @@ def plan_leg(
                 None,
                 found.decisions,
             )
-            if time.perf_counter() > deadline:
+            if time.monotonic() > deadline:
                 return _failure(
                     FailureReason.BUDGET_EXHAUSTED,
                     "the planning time budget ran out",
@@ -427,7 +427,7 @@ def _level_fallback(
     for altitude in altitudes:
         # Each altitude gets a share of what is left: a level that is walled in can take
         # long to prove so, and must not starve the other.
-        now = time.perf_counter()
+        now = time.monotonic()
         share = min(settings.deadline, now + FALLBACK_SHARE * (settings.deadline - now))
         path = shortest_level_path(
             layer,

@@ -593,7 +593,7 @@ class LegSearch:
         push(root)
         expansions = 0
         while frontier or stack:
-            if time.perf_counter() > self.s.deadline:
+            if time.monotonic() > self.s.deadline:
                 return SearchFailure(
                     FailureReason.BUDGET_EXHAUSTED,
                     "the planning time budget ran out",

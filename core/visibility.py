@@ -82,7 +82,7 @@ def shortest_level_path(
         if found is not None:
             path = found if source == 0 else found[::-1]
             break
-        if exhausted or time.perf_counter() > deadline:
+        if exhausted or time.monotonic() > deadline:
             return None
     if path is None:
         return None
@@ -118,7 +118,7 @@ def _lazy_astar(
     verified[source] = True
     pops = 0
     while True:
-        if time.perf_counter() > deadline or (max_pops is not None and pops >= max_pops):
+        if time.monotonic() > deadline or (max_pops is not None and pops >= max_pops):
             return None, False
         pops += 1
         f = np.where(closed, np.inf, g + heuristic)

@@ -16,8 +16,10 @@ from core.routing.types import (
     DeliveryPlan,
     RoutingOptions,
     Stop,
+    StopKind,
     Trip,
     Unserved,
+    UnservedReason,
 )
 
 __all__ = [
@@ -31,9 +33,11 @@ __all__ = [
     "RoutingOptions",
     "RoutingProblem",
     "Stop",
+    "StopKind",
     "Trip",
     "Unserved",
     "UnservedNode",
+    "UnservedReason",
     "plan_deliveries",
     "solve",
 ]

@@ -37,3 +37,19 @@ def estimate_matrices(
 
     empty = at(0.0)
     return empty, at(1.0) - empty
+
+
+def lower_bound_matrices(xy: FloatArray, vehicle: Vehicle) -> tuple[FloatArray, FloatArray]:
+    """(energy with no payload, energy per kg of payload), Wh, that no real leg between two
+    ground points undercuts: level flight along the straight line between them. A real leg is
+    at least that long, and whatever it climbs it descends again, recovering at most part of
+    the energy the climb cost (eq. 2: recovery * eta <= 1 / eta). So a route that breaks the
+    battery limit on these arcs breaks it on every real leg too; the drone layer uses them to
+    decide that a customer is unreachable only once the real legs say so."""
+    horizontal = np.hypot(*(xy[:, None, :] - xy[None, :, :]).transpose(2, 0, 1))
+
+    def at(payload_kg: float) -> FloatArray:
+        return np.asarray(segment_energy_wh(horizontal, 0.0, vehicle, payload_kg))
+
+    empty = at(0.0)
+    return empty, at(1.0) - empty

@@ -1,14 +1,24 @@
 """The drone layer: sequence on estimates, fly every leg with the 3D leg planner, repair.
 
-1. The engine (engine.py) sequences the job on the estimate of estimate.py.
-2. Every leg of every route is planned by the leg planner, once per (endpoints, payload).
-3. A real leg replaces its estimate in the engine's problem: eq. 2 is linear in mass, so one
+1. Customers the estimate puts out of reach are judged on real legs first: the arcs not yet
+   flown count at a lower bound of any real leg, the route that bound allows is flown, and
+   this repeats until the bound rules the customer out or a route of real legs serves it.
+2. The engine (engine.py) sequences the job on the estimate of estimate.py (real legs where
+   step 1 flew them).
+3. Every leg of every route is planned by the leg planner, once per (endpoints, payload).
+4. A real leg replaces its estimate in the engine's problem: eq. 2 is linear in mass, so one
    real leg gives its energy at any payload. Stations are then re-inserted optimally on each
    route's fixed customer order (which inserts or moves stations, or splits a route), and the
    new legs are planned, until every leg of every route is real and the battery limit holds
    at every stop. Each round plans at least one new leg or drops a customer, so it ends.
-4. Customers whose legs cannot be planned (inside a building's safety zone, blocked) or that
-   no route reaches are reported with a reason, and the rest is planned.
+5. Customers whose legs cannot be planned (inside a building's safety zone, blocked) or that
+   no route of real legs reaches are reported with a reason, and the rest is planned.
+
+One budget and one clock (time.monotonic) for the whole call: every leg gets the lesser of
+its own budget (`params.time_budget_s`) and what the call has left, and a leg that runs out
+of time ends the call with PlanningTimeoutError. Running out of time never makes a customer
+`no_leg` or `unreachable`, and never leaves a partial plan.
+
 The leg planner is injectable (default: core.leg_planner.plan_leg) so that this layer never
 needs to know what a building is, and tests can fly fake legs.
 """
@@ -16,8 +26,9 @@ needs to know what a building is, and tests can fly fake legs.
 from __future__ import annotations
 
 import itertools
+import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import replace
 
 import numpy as np
@@ -35,19 +46,18 @@ from core.model import (
 from core.obstacles import ObstacleIndex
 from core.routing.charging import insert_stations
 from core.routing.engine import solve, split_feasible
-from core.routing.estimate import estimate_matrices
+from core.routing.estimate import estimate_matrices, lower_bound_matrices
 from core.routing.problem import RoutingProblem
-from core.routing.reach import UNREACHABLE
 from core.routing.solution import Route
 from core.routing.types import (
-    IN_SAFETY_ZONE,
-    NO_LEG,
     DeliveryJob,
     DeliveryPlan,
     RoutingOptions,
     Stop,
+    StopKind,
     Trip,
     Unserved,
+    UnservedReason,
 )
 
 Point3 = tuple[float, float, float]
@@ -58,8 +68,9 @@ LegPlanner = Callable[
 _SEQUENCING_SHARE = 0.4
 _SEQUENCING_BASE_S = 0.3
 _SEQUENCING_PER_CUSTOMER_S = 0.02
-"""Sequencing gets 0.3 s + 20 ms per customer, at most 40 % of the budget: enough for the
-engine to converge on service-sized jobs, while real legs, which cost far more, get the rest."""
+"""Sequencing gets 0.3 s + 20 ms per customer, at most 40 % of the budget left: enough for
+the engine to converge on service-sized jobs, while real legs, which cost far more, get the
+rest."""
 
 _BLOCKED_FACTOR = 1e3
 """An arc whose leg cannot be flown costs this many battery limits: never feasible."""
@@ -83,8 +94,9 @@ def plan_deliveries(
     """Verified trips serving every customer that can be served, and the others with reasons.
 
     `obstacles` is the city's ObstacleIndex, built once and passed to the leg planner.
-    Raises PlanningTimeoutError when `options.time_budget_s` runs out before a verified plan
-    exists, and ValueError when the reserve leaves no usable battery.
+    `options.time_budget_s` bounds the whole call, legs included; each leg gets at most
+    `params.time_budget_s`. Raises PlanningTimeoutError when the budget runs out before a
+    verified plan exists, and ValueError when the reserve leaves no usable battery.
     """
     limit = vehicle.battery_wh - options.reserve_wh
     if limit <= 0:
@@ -104,9 +116,9 @@ class _Planner:
         leg_planner: LegPlanner,
         limit: float,
     ) -> None:
+        self.deadline = time.monotonic() + options.time_budget_s
         self.job, self.obstacles, self.vehicle, self.params = job, obstacles, vehicle, params
         self.options, self.leg_planner, self.limit = options, leg_planner, limit
-        self.deadline = time.monotonic() + options.time_budget_s
         self.num_customers = len(job.customers)
         self.xy = np.array(
             [
@@ -116,40 +128,75 @@ class _Planner:
             ],
             dtype=float,
         ).reshape(-1, 2)
+        self.demand = np.zeros(len(self.xy))
+        self.demand[1 : 1 + self.num_customers] = [c.payload_kg for c in job.customers]
         self.fixed, self.per_kg = estimate_matrices(self.xy, vehicle, params)
+        self.bound_fixed, self.bound_per_kg = lower_bound_matrices(self.xy, vehicle)
+        self.known = np.zeros(self.fixed.shape, dtype=bool)
+        """Arcs whose entries in `fixed` and `per_kg` come from planned legs (flown, or
+        blocked), not from the estimate."""
         self.legs: dict[tuple[int, int, float], LegResult | LegFailure] = {}
         self.flown_between: dict[tuple[int, int], LegResult | LegFailure] = {}
         self.unserved: dict[int, Unserved] = {}
         self.flown: set[tuple[int, int]] = set()
 
+    # -- time --------------------------------------------------------------------------
+    def remaining_s(self) -> float:
+        """What is left of the call's budget; PlanningTimeoutError when nothing is."""
+        remaining = self.deadline - time.monotonic()
+        if remaining <= 0:
+            raise PlanningTimeoutError(
+                f"the time budget of {self.options.time_budget_s:g} s ran out before a "
+                "verified plan existed"
+            )
+        return remaining
+
     # -- the engine's view -------------------------------------------------------------
     def problem(self) -> RoutingProblem:
-        demand = np.zeros(len(self.xy))
-        demand[1 : 1 + self.num_customers] = [c.payload_kg for c in self.job.customers]
+        """The job on the current knowledge: real legs where flown, the estimate elsewhere."""
+        return self._problem(self.fixed, self.per_kg)
+
+    def optimistic_problem(self) -> RoutingProblem:
+        """The job with every arc not flown yet at its lower bound: what no real leg beats."""
+        return self._problem(
+            np.where(self.known, self.fixed, self.bound_fixed),
+            np.where(self.known, self.per_kg, self.bound_per_kg),
+        )
+
+    def _problem(self, fixed: np.ndarray, per_kg: np.ndarray) -> RoutingProblem:
         return RoutingProblem(
             num_customers=self.num_customers,
-            cost=self.fixed,
-            energy_fixed_wh=self.fixed,
-            energy_per_kg_wh=self.per_kg,
-            demand=demand,
+            cost=fixed,
+            energy_fixed_wh=fixed,
+            energy_per_kg_wh=per_kg,
+            demand=self.demand,
             capacity=max(self.vehicle.max_payload_kg, 1e-9),
             energy_limit_wh=self.limit,
         )
+
+    def is_charge_node(self, node: int) -> bool:
+        return node == 0 or node > self.num_customers
 
     def learn(self, i: int, j: int, payload: float, leg: LegResult | LegFailure) -> None:
         """Put what a planned leg taught into the estimate matrices."""
         if isinstance(leg, LegResult):
             self.flown.add((i, j))
+            self.known[i, j] = True
             per_kg = leg.energy_wh / self.vehicle.mass_kg(payload)
             self.fixed[i, j] = per_kg * self.vehicle.mass_kg(0.0)
             self.per_kg[i, j] = per_kg
             return
         node = self._zone_node(i, j, leg)
         if node is not None and 1 <= node <= self.num_customers:
-            self._drop(node, IN_SAFETY_ZONE, f"inside a building's safety zone: {leg.message}")
+            self._drop(
+                node,
+                UnservedReason.IN_SAFETY_ZONE,
+                f"inside a building's safety zone: {leg.message}",
+            )
         elif node is not None:
             self.fixed[node, :] = self.fixed[:, node] = _BLOCKED_FACTOR * self.limit
             self.fixed[node, node] = 0.0
+            self.known[node, :] = self.known[:, node] = True
         else:
             self._give_up_if_walled(i)
             self._give_up_if_walled(j)
@@ -159,21 +206,27 @@ class _Planner:
                 if (a, b) not in self.flown:
                     self.fixed[a, b] = _BLOCKED_FACTOR * self.limit
                     self.per_kg[a, b] = 0.0
+                    self.known[a, b] = True
 
     def _give_up_if_walled(self, node: int) -> None:
         """A customer no leg reaches or leaves from _WALLED_AFTER places, while none has, is
         walled in: drop it rather than let the repair try every other neighbour."""
         if not 1 <= node <= self.num_customers or any(node in arc for arc in self.flown):
             return
-        failed = {
-            (i, j)
-            for (i, j, _), leg in self.legs.items()
-            if node in (i, j) and isinstance(leg, LegFailure)
-        }
+        failed = self._failed_legs(node)
         if len(failed) >= _WALLED_AFTER:
             self._drop(
-                node, NO_LEG, f"no leg to or from it could be planned from {len(failed)} places"
+                node,
+                UnservedReason.NO_LEG,
+                f"no leg to or from it could be planned from {len(failed)} places",
             )
+
+    def _failed_legs(self, node: int) -> list[LegFailure]:
+        return [
+            leg
+            for (i, j), leg in self.flown_between.items()
+            if node in (i, j) and isinstance(leg, LegFailure)
+        ]
 
     def _zone_node(self, i: int, j: int, leg: LegFailure) -> int | None:
         if leg.reason == FailureReason.START_IN_SAFETY_ZONE:
@@ -182,7 +235,7 @@ class _Planner:
             return j
         return None
 
-    def _drop(self, node: int, reason: str, message: str) -> None:
+    def _drop(self, node: int, reason: UnservedReason, message: str) -> None:
         customer = self.job.customers[node - 1]
         self.unserved.setdefault(node, Unserved(customer.id, reason, message))
 
@@ -190,8 +243,6 @@ class _Planner:
     def leg(self, i: int, j: int, payload: float) -> LegResult | LegFailure:
         key = (i, j, round(payload, 9))
         if key not in self.legs:
-            if time.monotonic() > self.deadline:
-                raise PlanningTimeoutError("time budget ran out while planning legs")
             carried = min(max(payload, 0.0), self.vehicle.max_payload_kg)
             flown = self.flown_between.get((i, j))
             if flown is not None:
@@ -206,38 +257,92 @@ class _Planner:
                     )
                 )
             else:
-                start = (float(self.xy[i, 0]), float(self.xy[i, 1]), 0.0)
-                goal = (float(self.xy[j, 0]), float(self.xy[j, 1]), 0.0)
-                leg = self.leg_planner(
-                    start, goal, self.obstacles, self.vehicle, self.params, carried
-                )
+                leg = self._plan_leg(i, j, carried)
                 self.flown_between[(i, j)] = leg
             self.legs[key] = leg
             self.learn(i, j, payload, leg)
         return self.legs[key]
 
+    def _plan_leg(self, i: int, j: int, payload: float) -> LegResult | LegFailure:
+        """One new leg, within the lesser of its own budget and what the call has left."""
+        budget_s = min(self.params.time_budget_s, self.remaining_s())
+        start = (float(self.xy[i, 0]), float(self.xy[i, 1]), 0.0)
+        goal = (float(self.xy[j, 0]), float(self.xy[j, 1]), 0.0)
+        params = replace(self.params, time_budget_s=budget_s)
+        leg = self.leg_planner(start, goal, self.obstacles, self.vehicle, params, payload)
+        if isinstance(leg, LegFailure) and leg.reason == FailureReason.BUDGET_EXHAUSTED:
+            raise PlanningTimeoutError(f"a leg ran out of time: {leg.message}")
+        return leg
+
+    def leg_loads(self, route: Route | Sequence[int]) -> list[float]:
+        """Payload on board on each leg of (depot, *route, depot): the parcels of the
+        customers still ahead, summed afresh for each leg (a running difference leaves
+        1e-16 kg on board after the last delivery)."""
+        nodes = (*route, 0)
+        demands = [float(self.demand[n]) for n in nodes]
+        return [math.fsum(demands[k:]) for k in range(len(nodes))]
+
     def fly(self, route: Route) -> bool:
         """Plan every leg of `route`; True when they all exist and keep the battery limit."""
-        problem = self.problem()
-        payload = float(sum(problem.demand[n] for n in route))
         used, ok = 0.0, True
         nodes = (0, *route, 0)
-        for a, b in itertools.pairwise(nodes):
-            leg = self.leg(a, b, payload)
+        for (a, b), load in zip(itertools.pairwise(nodes), self.leg_loads(route), strict=True):
+            leg = self.leg(a, b, load)
             if isinstance(leg, LegFailure):
                 return False
             used += leg.energy_wh
             ok = ok and used <= self.limit * (1 + _TOLERANCE)
-            if problem.is_charge_node(b):
+            if self.is_charge_node(b):
                 used = 0.0
-            else:
-                payload = max(payload - float(problem.demand[b]), 0.0)
         return ok
+
+    # -- reach -------------------------------------------------------------------------
+    def reachable(self, node: int) -> bool:
+        """Whether `node` can be served on its own, judged on real legs; when not, it is
+        dropped with its reason. Arcs not flown yet count at their lower bound, so a route
+        ruled out there is ruled out on real legs; the cheapest route the bound allows is
+        flown, and the check repeats until it is made of real legs only. Every round plans
+        at least one new leg, so it ends."""
+        while node not in self.unserved:
+            self.remaining_s()
+            found = insert_stations(self.optimistic_problem(), [node])
+            if found is None:
+                self._unreachable(node)
+                return False
+            if all(self.known[a, b] for a, b in itertools.pairwise((0, *found.route, 0))):
+                return True
+            for segment in _split_at_depot(found.route):
+                self.fly(segment)
+        return False
+
+    def _settle_reach(self) -> None:
+        """Before sequencing: every customer the estimate puts out of reach is judged on real
+        legs, so the engine sees the real legs of those that can be served."""
+        problem = self.problem()
+        for node in problem.customers:
+            if self.demand[node] > problem.capacity:
+                continue  # the engine reports it: payload_too_heavy
+            if insert_stations(problem, [node]) is None:
+                self.reachable(node)
+                problem = self.problem()  # with the legs just learned
+
+    def _unreachable(self, node: int) -> None:
+        failed = self._failed_legs(node)
+        if failed:
+            self._drop(node, UnservedReason.NO_LEG, f"no leg could be planned: {failed[0].message}")
+        else:
+            self._drop(
+                node,
+                UnservedReason.UNREACHABLE,
+                "no route from the depot and back, even via "
+                f"charging stations, stays within {self.limit:g} Wh on real legs",
+            )
 
     # -- the loop ----------------------------------------------------------------------
     def run(self) -> DeliveryPlan:
+        self._settle_reach()
         budget = min(
-            _SEQUENCING_SHARE * self.options.time_budget_s,
+            _SEQUENCING_SHARE * self.remaining_s(),
             _SEQUENCING_BASE_S + _SEQUENCING_PER_CUSTOMER_S * self.num_customers,
         )
         first = solve(self.problem(), self.options.method, budget, self.options.seed)
@@ -245,18 +350,24 @@ class _Planner:
             self._drop(item.node, item.reason, item.message)
         orders = [seg for route in first.routes for seg in _segments(route, self.num_customers)]
         while True:
+            self.remaining_s()
             progress = len(self.legs) + len(self.unserved)
-            routes, settled = self._repair(orders)
-            if settled:
+            routes, pending = self._repair(orders)
+            if not pending and not any(
+                c in self.unserved for r in routes for c in _customers(r, self.num_customers)
+            ):
                 return self._plan(routes)
             if len(self.legs) + len(self.unserved) == progress:
                 raise AssertionError("repair made no progress: a bug")
-            orders = [list(_customers(r, self.num_customers)) for r in routes]
+            orders = [_customers(r, self.num_customers) for r in routes] + pending
 
-    def _repair(self, orders: list[list[int]]) -> tuple[list[Route], bool]:
-        """Re-insert stations on the current knowledge and fly the routes once."""
-        settled = True
+    def _repair(self, orders: list[list[int]]) -> tuple[list[Route], list[list[int]]]:
+        """Re-insert stations on the current knowledge and fly the routes once. Returns the
+        routes flown and the orders still to place: when `pending` is empty and no route
+        lost a customer, every route is real and keeps the battery limit."""
         routes: list[Route] = []
+        pending: list[list[int]] = []
+        unsettled = False
         for order in orders:
             order = [c for c in order if c not in self.unserved]
             if not order:
@@ -265,36 +376,23 @@ class _Planner:
             for piece in split_feasible(problem, order):
                 found = insert_stations(problem, piece)
                 if found is None:
-                    self._unreachable(piece[0])
-                    settled = False
+                    # A lone customer out of reach on this knowledge is judged on real legs;
+                    # a longer piece only became infeasible with the legs just learned.
+                    if len(piece) > 1 or self.reachable(piece[0]):
+                        pending.append(piece)
+                    problem = self.problem()
                     continue
                 for segment in _split_at_depot(found.route):
                     if not self.fly(segment):
-                        settled = False
+                        unsettled = True
                     routes.append(segment)
-        return routes, settled and not any(
-            c in self.unserved for r in routes for c in _customers(r, self.num_customers)
-        )
-
-    def _unreachable(self, node: int) -> None:
-        failed = [
-            leg
-            for (i, j, _), leg in self.legs.items()
-            if node in (i, j) and isinstance(leg, LegFailure)
-        ]
-        if failed:
-            self._drop(node, NO_LEG, f"no leg could be planned: {failed[0].message}")
-        else:
-            self._drop(
-                node,
-                UNREACHABLE,
-                "no route from the depot and back, even via "
-                f"charging stations, stays within {self.limit:g} Wh on real legs",
-            )
+        if unsettled:
+            pending.extend(_customers(r, self.num_customers) for r in routes)
+            routes = []
+        return routes, pending
 
     def _plan(self, routes: list[Route]) -> DeliveryPlan:
-        problem = self.problem()
-        trips = [self._trip(problem, r) for r in routes]
+        trips = [self._trip(r) for r in routes]
         legs = [leg for trip in trips for leg in trip.legs]
         return DeliveryPlan(
             trips=tuple(trips),
@@ -302,39 +400,37 @@ class _Planner:
             total_energy_wh=float(sum(leg.energy_wh for leg in legs)),
             total_distance_m=float(sum(leg.length_m for leg in legs)),
             total_duration_s=float(sum(leg.duration_s for leg in legs)),
-            charging_stops=sum(s.kind == "station" for t in trips for s in t.stops),
+            charging_stops=sum(s.kind == StopKind.STATION for t in trips for s in t.stops),
         )
 
-    def _trip(self, problem: RoutingProblem, route: Route) -> Trip:
-        payload = float(sum(problem.demand[n] for n in _customers(route, self.num_customers)))
-        if payload > self.vehicle.max_payload_kg + 1e-9:
+    def _trip(self, route: Route) -> Trip:
+        loads = self.leg_loads(route)
+        if loads[0] > self.vehicle.max_payload_kg + 1e-9:
             raise AssertionError(f"route {route} overloads the vehicle")
-        stops = [self._stop(0, 0.0, 0.0, payload)]
+        stops = [self._stop(0, 0.0, 0.0, loads[0])]
         legs: list[LegResult] = []
         clock = used = 0.0
         nodes = (0, *route, 0)
-        for a, b in itertools.pairwise(nodes):
-            leg = self.legs[(a, b, round(payload, 9))]
+        for (a, b), load in zip(itertools.pairwise(nodes), loads, strict=True):
+            leg = self.legs[(a, b, round(load, 9))]
             assert isinstance(leg, LegResult)
             legs.append(leg)
             clock += leg.duration_s
             used += leg.energy_wh
             if used > self.limit * (1 + _TOLERANCE):
                 raise AssertionError(f"route {route} breaks the battery limit: a bug")
-            stops.append(self._stop(b, clock, used, payload))
-            if problem.is_charge_node(b):
+            stops.append(self._stop(b, clock, used, load))
+            if self.is_charge_node(b):
                 used = 0.0
-            else:
-                payload = max(payload - float(problem.demand[b]), 0.0)
         return Trip(stops=tuple(stops), legs=tuple(legs))
 
     def _stop(self, node: int, clock: float, used: float, payload: float) -> Stop:
         if node == 0:
-            kind, ident = "depot", "depot"
+            kind, ident = StopKind.DEPOT, "depot"
         elif node <= self.num_customers:
-            kind, ident = "customer", self.job.customers[node - 1].id
+            kind, ident = StopKind.CUSTOMER, self.job.customers[node - 1].id
         else:
-            kind, ident = "station", self.job.stations[node - 1 - self.num_customers].id
+            kind, ident = StopKind.STATION, self.job.stations[node - 1 - self.num_customers].id
         return Stop(
             kind=kind,
             id=ident,

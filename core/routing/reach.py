@@ -9,10 +9,7 @@ from __future__ import annotations
 
 from core.routing.charging import insert_stations
 from core.routing.problem import RoutingProblem
-from core.routing.solution import UnservedNode
-
-PAYLOAD_TOO_HEAVY = "payload_too_heavy"
-UNREACHABLE = "unreachable"
+from core.routing.solution import UnservedNode, UnservedReason
 
 
 def split_servable(problem: RoutingProblem) -> tuple[list[int], list[UnservedNode]]:
@@ -25,7 +22,7 @@ def split_servable(problem: RoutingProblem) -> tuple[list[int], list[UnservedNod
             unserved.append(
                 UnservedNode(
                     node,
-                    PAYLOAD_TOO_HEAVY,
+                    UnservedReason.PAYLOAD_TOO_HEAVY,
                     f"parcel of {demand:g} exceeds the vehicle's capacity {problem.capacity:g}",
                 )
             )
@@ -33,7 +30,7 @@ def split_servable(problem: RoutingProblem) -> tuple[list[int], list[UnservedNod
             unserved.append(
                 UnservedNode(
                     node,
-                    UNREACHABLE,
+                    UnservedReason.UNREACHABLE,
                     "no route from the depot and back, even via charging stations, stays "
                     f"within the battery limit of {problem.energy_limit_wh:g} Wh",
                 )

@@ -8,6 +8,7 @@ it does not trust whatever produced the route.
 
 from __future__ import annotations
 
+import enum
 import itertools
 from dataclasses import dataclass
 
@@ -18,12 +19,24 @@ Route = tuple[int, ...]
 _TOLERANCE = 1e-9
 
 
+class UnservedReason(enum.StrEnum):
+    """Why a customer is not served; the values are the API's `unserved[].reason`.
+
+    The engine decides the first two on its arcs; the drone layer (plan.py) the last two, from
+    the legs it could not plan (never from running out of time: that is a timeout)."""
+
+    PAYLOAD_TOO_HEAVY = "payload_too_heavy"
+    UNREACHABLE = "unreachable"
+    IN_SAFETY_ZONE = "in_safety_zone"
+    NO_LEG = "no_leg"
+
+
 @dataclass(frozen=True)
 class UnservedNode:
     """A customer node the engine could not serve, with a stable reason code."""
 
     node: int
-    reason: str
+    reason: UnservedReason
     message: str
 
 

@@ -6,18 +6,34 @@ Coordinates are local metres (x east, y north); stops are on the ground.
 
 from __future__ import annotations
 
+import enum
 import math
 from dataclasses import dataclass
 
 from core.model import LegResult
 from core.routing.engine import DEFAULT_METHOD, METHODS
-from core.routing.reach import PAYLOAD_TOO_HEAVY, UNREACHABLE
+from core.routing.solution import UnservedReason
 
-STOP_KINDS = ("depot", "customer", "station")
+__all__ = [
+    "ChargingStation",
+    "Customer",
+    "DeliveryJob",
+    "DeliveryPlan",
+    "RoutingOptions",
+    "Stop",
+    "StopKind",
+    "Trip",
+    "Unserved",
+    "UnservedReason",
+]
 
-IN_SAFETY_ZONE = "in_safety_zone"
-NO_LEG = "no_leg"
-UNSERVED_REASONS = (PAYLOAD_TOO_HEAVY, UNREACHABLE, IN_SAFETY_ZONE, NO_LEG)
+
+class StopKind(enum.StrEnum):
+    """What a stop of a trip is."""
+
+    DEPOT = "depot"
+    CUSTOMER = "customer"
+    STATION = "station"
 
 
 def _require(condition: bool, message: str) -> None:
@@ -97,7 +113,7 @@ class Stop:
     """A stop of a trip, with the state on arrival: time since the trip left the depot,
     energy used since the last charge (eq. 1) and the payload still on board."""
 
-    kind: str
+    kind: StopKind
     id: str
     x_m: float
     y_m: float
@@ -106,7 +122,7 @@ class Stop:
     payload_on_board_kg: float
 
     def __post_init__(self) -> None:
-        _require(self.kind in STOP_KINDS, f"kind must be one of {STOP_KINDS}")
+        _require(self.kind in tuple(StopKind), f"kind must be one of {tuple(StopKind)}")
         _finite(
             x_m=self.x_m,
             y_m=self.y_m,
@@ -129,14 +145,19 @@ class Trip:
     def __post_init__(self) -> None:
         _require(len(self.stops) >= 2, "a trip has at least two stops")
         _require(
-            self.stops[0].kind == "depot" and self.stops[-1].kind == "depot",
+            self.stops[0].kind == StopKind.DEPOT and self.stops[-1].kind == StopKind.DEPOT,
             "a trip starts and ends at the depot",
         )
         _require(
-            all(s.kind != "depot" for s in self.stops[1:-1]),
+            all(s.kind != StopKind.DEPOT for s in self.stops[1:-1]),
             "a trip passes the depot only at its ends",
         )
         _require(len(self.legs) == len(self.stops) - 1, "one leg between consecutive stops")
+
+    def leg_payload_kg(self, k: int) -> float:
+        """Payload on board while `legs[k]` is flown: the parcel of `stops[k]` has been
+        delivered, so it is what arrives at `stops[k + 1]`."""
+        return self.stops[k + 1].payload_on_board_kg
 
 
 @dataclass(frozen=True)
@@ -144,11 +165,13 @@ class Unserved:
     """A customer left out, with a stable snake_case reason and a readable message."""
 
     customer_id: str
-    reason: str
+    reason: UnservedReason
     message: str
 
     def __post_init__(self) -> None:
-        _require(self.reason in UNSERVED_REASONS, f"reason must be one of {UNSERVED_REASONS}")
+        _require(
+            self.reason in tuple(UnservedReason), f"reason must be one of {tuple(UnservedReason)}"
+        )
 
 
 @dataclass(frozen=True)

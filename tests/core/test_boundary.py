@@ -61,3 +61,35 @@ def test_the_check_catches_a_forbidden_import(tmp_path: Path) -> None:
     module = tmp_path / "bad.py"
     module.write_text("import sqlalchemy\nfrom fastapi import FastAPI\nopen('x')\n")
     assert len(_violations(module)) == 3
+
+
+CLOCKS = {"perf_counter", "perf_counter_ns", "time", "time_ns", "process_time", "monotonic_ns"}
+"""Clocks other than time.monotonic: deadlines handed between the plan layer, the engine and
+the leg planner must all be read on the one clock."""
+
+
+def _other_clocks(path: Path) -> list[str]:
+    tree = ast.parse(path.read_text(), filename=str(path))
+    found = []
+    for node in ast.walk(tree):
+        if (
+            isinstance(node, ast.Attribute)
+            and isinstance(node.value, ast.Name)
+            and node.value.id == "time"
+            and node.attr in CLOCKS
+        ):
+            found.append(f"{path.name}:{node.lineno} reads time.{node.attr}")
+        elif isinstance(node, ast.ImportFrom) and node.module == "time":
+            found.append(f"{path.name}:{node.lineno} imports from time")
+    return found
+
+
+def test_core_reads_one_clock() -> None:
+    problems = [v for path in sorted(CORE.rglob("*.py")) for v in _other_clocks(path)]
+    assert problems == []
+
+
+def test_the_clock_check_catches_another_clock(tmp_path: Path) -> None:
+    module = tmp_path / "bad.py"
+    module.write_text("import time\nfrom time import monotonic\nt = time.perf_counter()\n")
+    assert len(_other_clocks(module)) == 2

@@ -10,8 +10,7 @@ from hypothesis import strategies as st
 from core.model import PlanningTimeoutError
 from core.routing.engine import METHODS, solve
 from core.routing.problem import RoutingProblem
-from core.routing.reach import PAYLOAD_TOO_HEAVY, UNREACHABLE
-from core.routing.solution import solution_violations
+from core.routing.solution import UnservedReason, solution_violations
 from tests.core.routing.instances import random_problem, recheck
 
 
@@ -48,8 +47,8 @@ def test_unservable_customers_carry_reasons() -> None:
     problem = RoutingProblem(3, d, d, np.zeros_like(d), demand, capacity=5.0, energy_limit_wh=100.0)
     solution = solve(problem, time_budget_s=0.5)
     assert {(u.node, u.reason) for u in solution.unserved} == {
-        (2, UNREACHABLE),
-        (3, PAYLOAD_TOO_HEAVY),
+        (2, UnservedReason.UNREACHABLE),
+        (3, UnservedReason.PAYLOAD_TOO_HEAVY),
     }
     assert solution.routes == ((1,),)
 

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -38,26 +41,31 @@ def _job(seed: int, customers: int, stations: int, span: float = 1500.0) -> Deli
 
 
 def _verify(job: DeliveryJob, plan: DeliveryPlan, vehicle: Vehicle, limit: float) -> None:
-    """Recompute everything from the legs' own samples."""
+    """Recompute everything from the legs' own samples: each leg flies the parcels of the
+    customers still ahead (none left on the way home: exactly 0 kg), its energy is that of
+    its samples with that load, and the energy since the last charge keeps the limit."""
     payloads = {c.id: c.payload_kg for c in job.customers}
     served = [s.id for t in plan.trips for s in t.stops if s.kind == "customer"]
     unserved = [u.customer_id for u in plan.unserved]
     assert sorted(served + unserved) == sorted(payloads)
     for trip in plan.trips:
-        load = sum(payloads[s.id] for s in trip.stops if s.kind == "customer")
-        assert load <= vehicle.max_payload_kg + 1e-9
+        ahead = [payloads[s.id] if s.kind == "customer" else 0.0 for s in trip.stops]
+        assert trip.stops[0].payload_on_board_kg <= vehicle.max_payload_kg + 1e-9
         used = 0.0
-        for leg, a, b in zip(trip.legs, trip.stops, trip.stops[1:], strict=False):
+        for k, (leg, a, b) in enumerate(zip(trip.legs, trip.stops, trip.stops[1:], strict=False)):
             assert np.allclose(leg.samples[0], [a.x_m, a.y_m, 0.0])
             assert np.allclose(leg.samples[-1], [b.x_m, b.y_m, 0.0])
-            assert a.payload_on_board_kg == load or a.kind != "depot"
-            used += path_energy_wh(leg.samples, vehicle, load)
+            load = math.fsum(ahead[k + 1 :])
+            assert trip.leg_payload_kg(k) == pytest.approx(load, abs=1e-12)
+            assert leg.energy_wh == pytest.approx(
+                path_energy_wh(leg.samples, vehicle, trip.leg_payload_kg(k)), rel=1e-12
+            )
+            used += leg.energy_wh
             assert used <= limit + 1e-6
             assert abs(b.energy_since_charge_wh - used) < 1e-6
-            if b.kind == "customer":
-                load -= payloads[b.id]
-            else:
+            if b.kind != "customer":
                 used = 0.0
+        assert trip.stops[-1].payload_on_board_kg == 0.0
 
 
 @settings(max_examples=10, deadline=None, derandomize=True)
