@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import time
 from collections.abc import Iterator
 from typing import Annotated
 
 from fastapi import Depends, Request
 from sqlalchemy.orm import Session
 
+from app.ops.arrival import ARRIVED_KEY
 from app.resources import Resources
 
 
@@ -23,5 +25,12 @@ def get_resources(request: Request) -> Resources:
     return resources
 
 
+def get_arrived_s(request: Request) -> float:
+    """When the request reached the service (time.monotonic), stamped by RequestArrival."""
+    arrived: float = request.scope.get("state", {}).get(ARRIVED_KEY, time.monotonic())
+    return arrived
+
+
 SessionDep = Annotated[Session, Depends(get_session)]
 ResourcesDep = Annotated[Resources, Depends(get_resources)]
+ArrivedDep = Annotated[float, Depends(get_arrived_s)]

@@ -46,6 +46,13 @@ class Problem(BaseModel):
     code: str = Field(description="Stable error code, e.g. `city_not_found`, `no_path`.")
     detail: str | None = None
     errors: list[ErrorItem] | None = None
+    needed_wh: float | None = Field(
+        default=None, description="`exceeds_battery`: energy the path needs (Wh)."
+    )
+    available_wh: float | None = Field(
+        default=None,
+        description="`exceeds_battery`: the vehicle's battery less the reserve (Wh).",
+    )
 
 
 class ProblemError(Exception):
@@ -174,6 +181,28 @@ class DuplicateDeliveryId(UnprocessableError):
 class DepotInSafetyZone(UnprocessableError):
     code = "depot_in_safety_zone"
     title = "The depot lies inside a building's safety zone"
+
+
+class ExceedsBattery(UnprocessableError):
+    """A path that needs more energy than the vehicle may use, with both figures."""
+
+    code = "exceeds_battery"
+    title = "The path needs more energy than the battery less its reserve holds"
+
+    def __init__(self, needed_wh: float, available_wh: float) -> None:
+        super().__init__(
+            f"the path needs {needed_wh:g} Wh; the battery less its reserve holds "
+            f"{available_wh:g} Wh"
+        )
+        self.needed_wh = needed_wh
+        self.available_wh = available_wh
+
+    def problem(self) -> Problem:
+        return (
+            super()
+            .problem()
+            .model_copy(update={"needed_wh": self.needed_wh, "available_wh": self.available_wh})
+        )
 
 
 class PlanningTimeout(UnprocessableError):
@@ -327,7 +356,8 @@ def problem_responses(*statuses: int) -> dict[int | str, dict[str, Any]]:
         412: "If-Match does not match the current version (`precondition_failed`)",
         413: "Body larger than the configured limit (`payload_too_large`)",
         422: "Invalid request (see `code` and `errors`)",
-        503: "Not ready: `database_unavailable`, `not_ready` or `city_index_building`; retry "
+        503: "Not ready or busy: `database_unavailable`, `not_ready`, `city_index_building` or "
+        "`planner_busy`; retry "
         "after Retry-After",
     }
     return {

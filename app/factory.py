@@ -20,6 +20,7 @@ from app.db.migrate import upgrade_to_head
 from app.errors import document_problems, install_handlers
 from app.idempotency.service import purge_expired
 from app.ops.access_log import AccessLog, configure_logging
+from app.ops.arrival import RequestArrival
 from app.ops.body_limit import BodyLimit
 from app.ops.metrics import Metrics, RequestTimer
 from app.ops.router import router as ops_router
@@ -80,6 +81,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.add_middleware(RequestTimer, metrics=metrics)
     app.add_middleware(BodyLimit, settings=settings)
     app.add_middleware(AccessLog, enabled=settings.log_requests)
+    app.add_middleware(RequestArrival)
     for router in (
         ops_router,
         keys_router,

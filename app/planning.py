@@ -1,5 +1,12 @@
-"""What paths and plans share: loading a city version and a vehicle for planning, positions to
-local metres, and the mapping of the core's failures to stable error codes.
+"""What paths and plans share: the request's time budget, admission to the planner, loading a
+city version and a vehicle for planning, positions to local metres, and the mapping of the
+core's failures to stable error codes.
+
+A request's budget runs from its arrival (app/ops/arrival.py) on the one clock,
+time.monotonic: waiting for the city's index and for a planning slot counts against it, and
+a request waits at most half its budget before it answers 503 (`city_index_building`,
+`planner_busy`) rather than plan with too little left. The planner gets what is left; the
+answer is out within the budget plus ANSWER_SLACK_S.
 
 The database session is closed before the planner runs, so a long plan never holds a pooled
 connection; the loaded city version is immutable, so planning needs nothing else from the
@@ -23,7 +30,6 @@ from app.errors import (
     ErrorItem,
     OutsideCity,
     PayloadTooHeavy,
-    PlannerBusy,
     PlanningTimeout,
     UnsupportedSafetyDistance,
 )
@@ -42,6 +48,44 @@ FAILURE_CODES = {
 }
 
 
+ANSWER_SLACK_S = 0.25
+"""What a path or plan may take beyond its budget: the leg planner's last step past the
+deadline (its checks sit between steps), rendering and storing the answer."""
+
+QUEUE_SHARE = 0.5
+"""Share of its budget a request may spend waiting (for the index, for a slot) before 503."""
+
+
+@dataclass(frozen=True)
+class RequestBudget:
+    """A path's or plan's time budget, on time.monotonic from the request's arrival."""
+
+    arrived_s: float
+    budget_s: float
+    queue_until_s: float
+    """Until when the request may wait for the city's index or a planning slot."""
+
+    @property
+    def deadline_s(self) -> float:
+        return self.arrived_s + self.budget_s
+
+    def wait_s(self, longest_s: float) -> float:
+        """How long the request may still wait, at most `longest_s`."""
+        return max(0.0, min(longest_s, self.queue_until_s - time.monotonic()))
+
+
+def request_budget(
+    arrived_s: float, requested_s: float | None, settings: Settings
+) -> RequestBudget:
+    """The request's own budget (`options.time_budget_s`), at most
+    PLANNER_PLANNING_TIME_BUDGET_S, which is also the default."""
+    budget_s = settings.planning_time_budget_s
+    if requested_s is not None:
+        budget_s = min(budget_s, requested_s)
+    queue_s = min(settings.planning_queue_wait_s, QUEUE_SHARE * budget_s)
+    return RequestBudget(arrived_s=arrived_s, budget_s=budget_s, queue_until_s=arrived_s + queue_s)
+
+
 @dataclass(frozen=True)
 class PlanningContext:
     model: CityModel
@@ -50,11 +94,19 @@ class PlanningContext:
 
 
 def load_context(
-    session: Session, resources: Resources, choice: VehicleChoice, tenant_id: str
+    session: Session,
+    resources: Resources,
+    choice: VehicleChoice,
+    tenant_id: str,
+    budget: RequestBudget,
 ) -> PlanningContext:
+    """The city's current version and the vehicle; waiting for the version's index counts
+    against the budget (at most PLANNER_INDEX_WAIT_S, and never past `budget.queue_until_s`)."""
     city = CityService(session, resources, tenant_id).require(choice.city_id)
     vehicle = VehicleService(session, tenant_id).resolve(choice.vehicle_id, choice.vehicle)
-    model = BuildingService(session, resources, tenant_id).city_model(city)
+    model = BuildingService(session, resources, tenant_id).city_model(
+        city, wait_s=budget.wait_s(resources.settings.index_wait_s)
+    )
     session.close()
     return PlanningContext(model=model, vehicle=vehicle, vehicle_id=choice.vehicle_id)
 
@@ -80,23 +132,14 @@ def check_safety_distance(safety_distance_m: float, settings: Settings) -> None:
         )
 
 
-PLANNER_BUSY_RETRY_AFTER_S = 2
-
-
 @contextmanager
-def planning_slot(resources: Resources) -> Iterator[None]:
-    """Hold one of PLANNER_PLANNING_CONCURRENCY slots while planning. Admission control: a
-    CPU-bound planner sharing the cores with twenty others gets a twentieth of the wall-clock
-    budget it was promised; queued here instead, its budget starts when it gets a slot."""
-    if not resources.planning_slots.acquire(timeout=resources.settings.planning_queue_wait_s):
-        raise PlannerBusy(
-            "every planning slot stayed busy; retry shortly",
-            headers={"Retry-After": str(PLANNER_BUSY_RETRY_AFTER_S)},
-        )
-    try:
+def planning_slot(resources: Resources, tenant_id: str, budget: RequestBudget) -> Iterator[None]:
+    """Hold a planning slot (app/admission.py) while planning: fair between tenants, and
+    503 planner_busy with Retry-After once the request has waited as long as it may."""
+    with resources.planning_gate.slot(
+        tenant_id, budget.queue_until_s, budget.deadline_s + ANSWER_SLACK_S
+    ):
         yield
-    finally:
-        resources.planning_slots.release()
 
 
 def prepare_layer(model: CityModel, safety_distance_m: float, deadline: float) -> float:

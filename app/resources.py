@@ -3,18 +3,20 @@ cache and the metrics. Built by the lifespan (or a command) and disposed with th
 
 from __future__ import annotations
 
-import threading
 from dataclasses import dataclass, field
 
 from sqlalchemy import Engine
 from sqlalchemy.orm import Session, sessionmaker
 
+from app.admission import PlanningGate
 from app.cities.cache import CityModelCache
 from app.db.engine import build_engine, build_sessionmaker
 from app.db.migrate import head_revision
 from app.idempotency.service import PurgeClock
 from app.ops.metrics import Metrics
 from app.settings import Settings
+from core.leg_planner import plan_leg
+from core.routing.plan import LegPlanner
 
 
 @dataclass
@@ -25,10 +27,10 @@ class Resources:
     city_models: CityModelCache
     metrics: Metrics
     head_revision: str | None
-    planning_slots: threading.BoundedSemaphore = field(
-        default_factory=lambda: threading.BoundedSemaphore(1)
-    )
+    planning_gate: PlanningGate
     idempotency_purge: PurgeClock = field(default_factory=PurgeClock)
+    leg_planner: LegPlanner = plan_leg
+    """What paths and plans fly legs with: the core's planner (tests inject slow ones)."""
 
 
 def build_resources(settings: Settings, metrics: Metrics) -> Resources:
@@ -40,5 +42,7 @@ def build_resources(settings: Settings, metrics: Metrics) -> Resources:
         city_models=CityModelCache(settings.obstacle_cache_size, metrics.buildings_loaded.set),
         metrics=metrics,
         head_revision=head_revision(),
-        planning_slots=threading.BoundedSemaphore(settings.planning_concurrency),
+        planning_gate=PlanningGate(
+            settings.planning_concurrency, settings.planning_slots_per_tenant
+        ),
     )

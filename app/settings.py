@@ -32,7 +32,12 @@ class Settings(BaseSettings):
         default=True, description="Run `alembic upgrade head` when the app starts."
     )
     planning_time_budget_s: float = Field(
-        default=10.0, gt=0, le=600, description="Wall-clock budget of one path or plan request."
+        default=10.0,
+        gt=0,
+        le=600,
+        description="Wall-clock budget of one path or plan request, from its arrival (queueing "
+        "included); a request may ask for less (`options.time_budget_s`). It answers within "
+        "the budget plus 0.25 s.",
     )
     storey_height_m: float = Field(
         default=3.0,
@@ -71,13 +76,22 @@ class Settings(BaseSettings):
         le=256,
         description="Paths and plans planned at once (default: the CPU count). Planning is "
         "CPU-bound, so more at once only makes each slower and lets wall-clock budgets run out; "
-        "the others queue, and their budget starts when they get a slot.",
+        "the others queue, fairly between tenants, within their budget.",
+    )
+    planning_concurrency_per_tenant: int | None = Field(
+        default=None,
+        gt=0,
+        le=256,
+        description="Planning slots one tenant may hold at once (default: all but one of "
+        "PLANNER_PLANNING_CONCURRENCY, at least 1), so a tenant saturating the planner leaves "
+        "a slot to the others.",
     )
     planning_queue_wait_s: float = Field(
         default=30.0,
         ge=0,
         le=600,
-        description="How long a request waits for a planning slot before 503 planner_busy.",
+        description="Longest wait for a planning slot (and the city's index) before 503 "
+        "planner_busy; a request never waits more than half its time budget.",
     )
     max_deliveries_per_plan: int = Field(
         default=200, gt=0, description="Deliveries in one plan (422 too_many_deliveries)."
@@ -150,6 +164,13 @@ class Settings(BaseSettings):
         if any(not 0 < value <= 100 for value in values):
             raise ValueError("safety distances must be in (0, 100] m")
         return sorted(set(values))
+
+    @property
+    def planning_slots_per_tenant(self) -> int:
+        """PLANNER_PLANNING_CONCURRENCY_PER_TENANT, or its default."""
+        if self.planning_concurrency_per_tenant is not None:
+            return min(self.planning_concurrency_per_tenant, self.planning_concurrency)
+        return max(1, self.planning_concurrency - 1)
 
     def sqlite_path(self) -> Path | None:
         """The file behind a SQLite URL (None for memory or other databases)."""

@@ -240,9 +240,10 @@ class BuildingService:
         )
 
     # -- planning model ----------------------------------------------------------------------
-    def city_model(self, city: City) -> CityModel:
+    def city_model(self, city: City, wait_s: float | None = None) -> CityModel:
         """The city's current version, ready for planning: from the cache, or loaded now and
-        built in the background, waiting up to PLANNER_INDEX_WAIT_S for the build.
+        built in the background, waiting up to `wait_s` (default PLANNER_INDEX_WAIT_S) for
+        the build.
 
         The model is always exactly the version it is keyed by. On PostgreSQL (read committed)
         two uploads can land between reading the city row and loading its buildings and prune
@@ -250,7 +251,7 @@ class BuildingService:
         from the city's new version instead of planning in an emptied city."""
         for _attempt in range(3):
             try:
-                return self._city_model(city)
+                return self._city_model(city, wait_s)
             except VersionPruned:
                 self.session.rollback()
                 city = CityService(self.session, self.resources, self.tenant_id).require(city.id)
@@ -259,7 +260,7 @@ class BuildingService:
             headers={"Retry-After": str(INDEX_RETRY_AFTER_S)},
         )
 
-    def _city_model(self, city: City) -> CityModel:
+    def _city_model(self, city: City, wait_s: float | None) -> CityModel:
         projection = projection_of(city)
         key = (city.id, city.building_version)
         cache = self.resources.city_models
@@ -270,7 +271,9 @@ class BuildingService:
             buildings = self._load(city.id, city.building_version)
             cache.warm(key, lambda: self._model(city.id, key[1], projection, buildings))
         try:
-            return cache.wait(key, self.resources.settings.index_wait_s)
+            return cache.wait(
+                key, self.resources.settings.index_wait_s if wait_s is None else wait_s
+            )
         except IndexBuilding as exc:
             raise CityIndexBuilding(
                 f"the obstacle index of version {key[1]} is being built; retry shortly",

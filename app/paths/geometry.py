@@ -1,38 +1,102 @@
-"""Local metres back to GeoJSON: sampled legs as [lon, lat, height] LineStrings."""
+"""Every position and figure a path or plan returns, rounded here and nowhere else.
+
+The rule (README, "Figures"): positions are rounded first (longitude and latitude to 1e-7
+degrees, about 1 cm; heights to 1 cm); a leg's length, energy and duration are then computed
+from the rounded positions themselves, projected back with the city's projection, and the
+payload as returned, and rounded (lengths 1 cm, energies 1 mWh, masses 1 g, durations 10 ms).
+So a client that projects the returned positions with the city's projection (centre from
+GET /v1/cities/{id}) and applies eq. 2 gets each leg's figures back exactly. Totals and
+running figures (energy since the last charge, arrival times) are sums of the rounded legs.
+No figure is ever -0.0.
+"""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from app.cities.projection import LocalProjection
-from core.model import FloatArray
+from core.energy import path_energy_wh, path_length_m
+from core.model import FloatArray, Vehicle
 
-LONLAT_DECIMALS = 8
-"""About 1 mm: rounding never moves a sample measurably closer to a building."""
-HEIGHT_DECIMALS = 3
+DEGREE_DECIMALS = 7
+"""1e-7 degrees: at most 1.1 cm, well inside the verifier's margins around every building."""
+HEIGHT_DECIMALS = 2
+LENGTH_DECIMALS = 2
+ENERGY_DECIMALS = 3
+MASS_DECIMALS = 3
+DURATION_DECIMALS = 2
+
+ENERGY_STEP_WH = 10.0**-ENERGY_DECIMALS
+POSITION_ROUNDING_SHARE = 1e-4
+"""Rounding the positions jitters a leg, which only ever lengthens it: measured +0.1 to +0.2
+mWh per km (about 1e-5 of its energy) on the E1-E15 legs. The planner keeps this share of the
+battery free for it, ten times what was measured."""
 
 
-def line_string(samples: FloatArray, projection: LocalProjection) -> dict[str, Any]:
+def rounded(value: float, decimals: int) -> float:
+    """`value` to `decimals` places, never -0.0."""
+    return round(float(value), decimals) + 0.0
+
+
+def rounding_allowance_wh(usable_wh: float, deliveries: int) -> float:
+    """Energy a plan keeps free so that its rounded figures, not only its exact ones, keep
+    the battery limit: each of at most `deliveries` + 1 legs between two charges may round
+    up by half a mWh (one is allowed), and the positions' rounding lengthens every leg a
+    little (POSITION_ROUNDING_SHARE of the energy)."""
+    return POSITION_ROUNDING_SHARE * usable_wh + ENERGY_STEP_WH * (deliveries + 1)
+
+
+@dataclass(frozen=True)
+class RenderedLeg:
+    """A leg as returned: a GeoJSON LineString and the figures computed from it."""
+
+    geometry: dict[str, Any]
+    length_m: float
+    energy_wh: float
+    duration_s: float
+    payload_kg: float
+
+
+def render_leg(
+    samples: FloatArray, projection: LocalProjection, vehicle: Vehicle, payload_kg: float
+) -> RenderedLeg:
+    """The leg through `samples` (local metres) flown with `payload_kg` on board."""
+    positions = _rounded_positions(samples, projection)
+    x, y = projection.to_local(positions[:, 0], positions[:, 1])
+    local = np.column_stack([x, y, positions[:, 2]])
+    payload = rounded(payload_kg, MASS_DECIMALS)
+    length_m = path_length_m(local)
+    return RenderedLeg(
+        geometry={"type": "LineString", "coordinates": positions.tolist()},
+        length_m=rounded(length_m, LENGTH_DECIMALS),
+        energy_wh=rounded(path_energy_wh(local, vehicle, payload), ENERGY_DECIMALS),
+        duration_s=rounded(length_m / vehicle.cruise_speed_mps, DURATION_DECIMALS),
+        payload_kg=payload,
+    )
+
+
+def _rounded_positions(samples: FloatArray, projection: LocalProjection) -> FloatArray:
     points = np.asarray(samples, dtype=float)
     lon, lat = projection.to_wgs84(points[:, 0], points[:, 1])
-    coordinates = np.column_stack(
-        [
-            np.round(lon, LONLAT_DECIMALS),
-            np.round(lat, LONLAT_DECIMALS),
-            np.round(np.maximum(points[:, 2], 0.0), HEIGHT_DECIMALS),
-        ]
+    positions: FloatArray = (
+        np.column_stack(
+            [
+                np.round(lon, DEGREE_DECIMALS),
+                np.round(lat, DEGREE_DECIMALS),
+                np.round(np.maximum(points[:, 2], 0.0), HEIGHT_DECIMALS),
+            ]
+        )
+        + 0.0
     )
-    return {"type": "LineString", "coordinates": coordinates.tolist()}
+    return positions
 
 
 def point(x_m: float, y_m: float, projection: LocalProjection) -> dict[str, Any]:
     lon, lat = projection.to_wgs84(np.array([x_m]), np.array([y_m]))
     return {
         "type": "Point",
-        "coordinates": [
-            round(float(lon[0]), LONLAT_DECIMALS),
-            round(float(lat[0]), LONLAT_DECIMALS),
-        ],
+        "coordinates": [rounded(lon[0], DEGREE_DECIMALS), rounded(lat[0], DEGREE_DECIMALS)],
     }

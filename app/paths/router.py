@@ -8,7 +8,7 @@ from fastapi import APIRouter, Depends
 
 from app.auth.deps import DispatcherPrincipal
 from app.common.responses import GeoJSONResponse
-from app.deps import ResourcesDep, SessionDep
+from app.deps import ArrivedDep, ResourcesDep, SessionDep
 from app.errors import problem_responses
 from app.paths.schemas import PathFeature, PathRequest
 from app.paths.service import PathService
@@ -17,9 +17,12 @@ router = APIRouter(prefix="/v1/paths", tags=["paths"])
 
 
 def path_service(
-    session: SessionDep, resources: ResourcesDep, principal: DispatcherPrincipal
+    session: SessionDep,
+    resources: ResourcesDep,
+    principal: DispatcherPrincipal,
+    arrived_s: ArrivedDep,
 ) -> PathService:
-    return PathService(session, resources, principal.tenant_id)
+    return PathService(session, resources, principal.tenant_id, arrived_s)
 
 
 Paths = Annotated[PathService, Depends(path_service)]
@@ -33,10 +36,16 @@ Paths = Annotated[PathService, Depends(path_service)]
 )
 def plan_path(body: PathRequest, paths: Paths) -> GeoJSONResponse:
     """Plan one leg from `start` to `goal` ([lon, lat] on the ground or [lon, lat, height],
-    height m AGL) in the city's current building version. Runs in a worker thread within
-    PLANNER_PLANNING_TIME_BUDGET_S (10 s by default; `planning_timeout` when it runs out, never a
-    partial path). `options.safety_distance_m` must be one of PLANNER_SAFETY_DISTANCES_M (2, 5,
-    10, 20 by default; else `unsupported_safety_distance`). Errors: `start_in_safety_zone`,
-    `goal_in_safety_zone`, `no_path`, `above_max_altitude`, `planning_timeout`,
-    `payload_exceeds_capacity`, `outside_city`, `city_not_found`, `vehicle_not_found`."""
+    height m AGL) in the city's current building version. Runs in a worker thread within its
+    time budget (`options.time_budget_s`, at most and by default PLANNER_PLANNING_TIME_BUDGET_S,
+    10 s), counted from the request's arrival, queueing included; the answer comes within the
+    budget plus 0.25 s (`planning_timeout` when it runs out, never a partial path; 503
+    `planner_busy` with Retry-After when no planning slot freed within half the budget).
+    `options.safety_distance_m` must be one of PLANNER_SAFETY_DISTANCES_M (2, 5, 10, 20 by
+    default; else `unsupported_safety_distance`). A path needing more energy than the battery
+    less `options.reserve_wh` is `exceeds_battery` (with `needed_wh` and `available_wh`).
+    Figures are computed from the returned, rounded positions (README, "Figures"). Errors:
+    `start_in_safety_zone`, `goal_in_safety_zone`, `no_path`, `above_max_altitude`,
+    `planning_timeout`, `exceeds_battery`, `payload_exceeds_capacity`, `outside_city`,
+    `city_not_found`, `vehicle_not_found`."""
     return GeoJSONResponse(paths.plan(body))

@@ -36,6 +36,25 @@ class LegOptions(BaseModel):
         le=100,
         description="Clearance kept from every building (m).",
     )
+    time_budget_s: float | None = Field(
+        default=None,
+        gt=0,
+        le=600,
+        description="Wall-clock budget of this request (s) from its arrival, queueing "
+        "included; at most PLANNER_PLANNING_TIME_BUDGET_S, which is the default. Running out "
+        "is `planning_timeout` (never a partial answer); the answer comes within the budget "
+        "plus 0.25 s.",
+    )
+
+
+class PathOptions(LegOptions):
+    reserve_wh: float = Field(
+        default=0.0,
+        ge=0,
+        le=1_000_000,
+        description="Battery energy kept back (Wh): a path needing more than the battery less "
+        "this is `exceeds_battery`.",
+    )
 
 
 class VehicleChoice(BaseModel):
@@ -57,8 +76,10 @@ class VehicleChoice(BaseModel):
 class PathRequest(VehicleChoice):
     start: Position
     goal: Position
-    payload_kg: float = Field(default=0.0, ge=0, le=1000, description="Payload on board (kg).")
-    options: LegOptions = LegOptions()
+    payload_kg: float = Field(
+        default=0.0, ge=0, le=1000, description="Payload on board (kg), taken to 1 g."
+    )
+    options: PathOptions = PathOptions()
 
 
 class DecisionOut(BaseModel):

@@ -1,4 +1,5 @@
-"""One leg: load the city version, project, plan off the event loop, render as GeoJSON."""
+"""One leg: load the city version, project, plan off the event loop within the request's
+budget, check it against the battery, render as GeoJSON."""
 
 from __future__ import annotations
 
@@ -10,11 +11,12 @@ from sqlalchemy.orm import Session
 from app.common.geojson import ALTITUDE_REFERENCE
 from app.errors import (
     ErrorItem,
+    ExceedsBattery,
     PlanningFailed,
     PlanningTimeout,
     UnprocessableError,
 )
-from app.paths.geometry import line_string
+from app.paths.geometry import ENERGY_DECIMALS, MASS_DECIMALS, render_leg, rounded
 from app.paths.schemas import PathRequest, leg_params
 from app.planning import (
     FAILURE_CODES,
@@ -24,17 +26,20 @@ from app.planning import (
     local_point,
     planning_slot,
     prepare_layer,
+    request_budget,
 )
 from app.resources import Resources
-from core.leg_planner import plan_leg
 from core.model import LegFailure, PlanningParams, PlanningTimeoutError
 
 
 class PathService:
-    def __init__(self, session: Session, resources: Resources, tenant_id: str) -> None:
+    def __init__(
+        self, session: Session, resources: Resources, tenant_id: str, arrived_s: float
+    ) -> None:
         self.session = session
         self.resources = resources
         self.tenant_id = tenant_id
+        self.arrived_s = arrived_s
 
     def plan(self, request: PathRequest) -> dict[str, Any]:
         """The path as a GeoJSON Feature (a dict, rendered without re-validation: thousands
@@ -50,31 +55,34 @@ class PathService:
 
     def _plan(self, request: PathRequest) -> dict[str, Any]:
         settings = self.resources.settings
+        budget = request_budget(self.arrived_s, request.options.time_budget_s, settings)
         check_safety_distance(request.options.safety_distance_m, settings)
-        context = load_context(self.session, self.resources, request, self.tenant_id)
-        check_payload(request.payload_kg, context.vehicle)
+        context = load_context(self.session, self.resources, request, self.tenant_id, budget)
+        vehicle = context.vehicle
+        payload_kg = rounded(request.payload_kg, MASS_DECIMALS)
+        check_payload(payload_kg, vehicle)
+        available_wh = vehicle.battery_wh - request.options.reserve_wh
+        if available_wh <= 0:
+            raise UnprocessableError("reserve_wh leaves no usable battery")
         model = context.model
         start = local_point(model, request.start, settings.max_city_radius_m, "start")
         goal = local_point(model, request.goal, settings.max_city_radius_m, "goal")
-        with planning_slot(self.resources):
-            # The budget starts with the slot, once the version's index is ready: waiting for
-            # either has its own bound (503 planner_busy / city_index_building).
-            deadline = time.monotonic() + settings.planning_time_budget_s
-            budget_s = prepare_layer(model, request.options.safety_distance_m, deadline)
+        with planning_slot(self.resources, self.tenant_id, budget):
+            budget_s = prepare_layer(model, request.options.safety_distance_m, budget.deadline_s)
             try:
                 params = PlanningParams(**leg_params(request.options, budget_s))
             except ValueError as exc:
                 raise UnprocessableError(str(exc)) from exc
-            began = time.perf_counter()
+            began = time.monotonic()
             try:
-                result = plan_leg(
-                    start, goal, model.index, context.vehicle, params, request.payload_kg
+                result = self.resources.leg_planner(
+                    start, goal, model.index, vehicle, params, payload_kg
                 )
             except PlanningTimeoutError as exc:
                 raise PlanningTimeout(str(exc)) from exc
             finally:
                 self.resources.metrics.planning_duration.labels("path").observe(
-                    time.perf_counter() - began
+                    time.monotonic() - began
                 )
         if isinstance(result, LegFailure):
             code = FAILURE_CODES[result.reason]
@@ -83,17 +91,20 @@ class PathService:
                 result.message,
                 [ErrorItem(id=result.building_id, reason=code, message=result.message)],
             )
+        leg = render_leg(result.samples, model.projection, vehicle, payload_kg)
+        if leg.energy_wh > available_wh:
+            raise ExceedsBattery(leg.energy_wh, rounded(available_wh, ENERGY_DECIMALS))
         return {
             "type": "Feature",
             "altitude_reference": ALTITUDE_REFERENCE,
-            "geometry": line_string(result.samples, model.projection),
+            "geometry": leg.geometry,
             "properties": {
                 "city_id": model.city_id,
                 "city_version": model.version,
-                "length_m": result.length_m,
-                "energy_wh": result.energy_wh,
-                "duration_s": result.duration_s,
-                "payload_kg": request.payload_kg,
+                "length_m": leg.length_m,
+                "energy_wh": leg.energy_wh,
+                "duration_s": leg.duration_s,
+                "payload_kg": leg.payload_kg,
                 "decisions": [
                     {"action": d.action, "building_id": d.building_id, "reason": d.reason}
                     for d in result.decisions

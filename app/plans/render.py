@@ -1,62 +1,114 @@
-"""A core `DeliveryPlan` as the API's summary, unserved list and route FeatureCollection."""
+"""A core `DeliveryPlan` as the API's summary, unserved list and route FeatureCollection.
+
+Every figure comes from the rendered legs (app/paths/geometry.py): a leg's figures from its
+own returned positions and the payload on board while it is flown, and everything else as
+sums of those rounded figures, so the numbers a client reads add up exactly.
+"""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any
 
 from app.cities.projection import LocalProjection
 from app.common.geojson import ALTITUDE_REFERENCE
-from app.paths.geometry import line_string, point
-from core.routing.types import DeliveryPlan
+from app.paths.geometry import (
+    DURATION_DECIMALS,
+    ENERGY_DECIMALS,
+    LENGTH_DECIMALS,
+    MASS_DECIMALS,
+    RenderedLeg,
+    point,
+    render_leg,
+    rounded,
+)
+from core.model import Vehicle
+from core.routing.types import DeliveryPlan, StopKind
 
-STOP_KINDS = {"depot": "depot", "customer": "customer", "station": "charging_station"}
+STOP_KINDS = {
+    StopKind.DEPOT: "depot",
+    StopKind.CUSTOMER: "customer",
+    StopKind.STATION: "charging_station",
+}
 
 
-def status_of(plan: DeliveryPlan, deliveries: int) -> str:
-    if not plan.unserved:
-        return "complete"
-    return "infeasible" if len(plan.unserved) == deliveries else "partial"
+@dataclass(frozen=True)
+class RenderedPlan:
+    """What is stored and returned for a plan."""
+
+    status: str
+    summary: dict[str, Any]
+    unserved: list[dict[str, Any]]
+    route: dict[str, Any]
 
 
-def summary(plan: DeliveryPlan, deliveries: int) -> dict[str, Any]:
-    return {
-        "total_energy_wh": plan.total_energy_wh,
-        "total_distance_m": plan.total_distance_m,
-        "total_duration_s": plan.total_duration_s,
+def render(
+    plan: DeliveryPlan, deliveries: int, projection: LocalProjection, vehicle: Vehicle
+) -> RenderedPlan:
+    legs = [
+        [
+            render_leg(leg.samples, projection, vehicle, trip.leg_payload_kg(k))
+            for k, leg in enumerate(trip.legs)
+        ]
+        for trip in plan.trips
+    ]
+    flat = [leg for trip in legs for leg in trip]
+    summary = {
+        "total_energy_wh": rounded(sum(leg.energy_wh for leg in flat), ENERGY_DECIMALS),
+        "total_distance_m": rounded(sum(leg.length_m for leg in flat), LENGTH_DECIMALS),
+        "total_duration_s": rounded(sum(leg.duration_s for leg in flat), DURATION_DECIMALS),
         "trips": len(plan.trips),
         "charging_stops": plan.charging_stops,
         "served": deliveries - len(plan.unserved),
         "unserved": len(plan.unserved),
     }
+    return RenderedPlan(
+        status=_status(plan, deliveries),
+        summary=summary,
+        unserved=[
+            {"id": u.customer_id, "reason": str(u.reason), "message": u.message}
+            for u in plan.unserved
+        ],
+        route=_route(plan, legs, projection),
+    )
 
 
-def unserved(plan: DeliveryPlan) -> list[dict[str, Any]]:
-    return [{"id": u.customer_id, "reason": u.reason, "message": u.message} for u in plan.unserved]
+def _status(plan: DeliveryPlan, deliveries: int) -> str:
+    if not plan.unserved:
+        return "complete"
+    return "infeasible" if len(plan.unserved) == deliveries else "partial"
 
 
-def route(plan: DeliveryPlan, projection: LocalProjection) -> dict[str, Any]:
+def _route(
+    plan: DeliveryPlan, legs: list[list[RenderedLeg]], projection: LocalProjection
+) -> dict[str, Any]:
     features: list[dict[str, Any]] = []
-    for trip_index, trip in enumerate(plan.trips):
-        for leg_index, leg in enumerate(trip.legs):
-            origin, target = trip.stops[leg_index], trip.stops[leg_index + 1]
+    for trip_index, (trip, rendered) in enumerate(zip(plan.trips, legs, strict=True)):
+        for leg_index, leg in enumerate(rendered):
             features.append(
                 {
                     "type": "Feature",
-                    "geometry": line_string(leg.samples, projection),
+                    "geometry": leg.geometry,
                     "properties": {
                         "kind": "leg",
                         "trip": trip_index,
                         "leg": leg_index,
-                        "from_id": origin.id,
-                        "to_id": target.id,
+                        "from_id": trip.stops[leg_index].id,
+                        "to_id": trip.stops[leg_index + 1].id,
                         "length_m": leg.length_m,
                         "energy_wh": leg.energy_wh,
                         "duration_s": leg.duration_s,
-                        "payload_kg": origin.payload_on_board_kg,
+                        "payload_kg": leg.payload_kg,
                     },
                 }
             )
+        clock_s = since_charge_wh = 0.0
         for stop_index, stop in enumerate(trip.stops):
+            if stop_index > 0:
+                clock_s = rounded(clock_s + rendered[stop_index - 1].duration_s, DURATION_DECIMALS)
+                since_charge_wh = rounded(
+                    since_charge_wh + rendered[stop_index - 1].energy_wh, ENERGY_DECIMALS
+                )
             features.append(
                 {
                     "type": "Feature",
@@ -66,12 +118,14 @@ def route(plan: DeliveryPlan, projection: LocalProjection) -> dict[str, Any]:
                         "id": stop.id,
                         "trip": trip_index,
                         "stop": stop_index,
-                        "arrival_s": stop.arrival_s,
-                        "energy_since_charge_wh": stop.energy_since_charge_wh,
-                        "payload_on_board_kg": stop.payload_on_board_kg,
+                        "arrival_s": clock_s,
+                        "energy_since_charge_wh": since_charge_wh,
+                        "payload_on_board_kg": rounded(stop.payload_on_board_kg, MASS_DECIMALS),
                     },
                 }
             )
+            if stop.kind != StopKind.CUSTOMER:
+                since_charge_wh = 0.0
     return {
         "type": "FeatureCollection",
         "altitude_reference": ALTITUDE_REFERENCE,

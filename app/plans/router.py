@@ -9,7 +9,7 @@ from fastapi.responses import JSONResponse
 
 from app.auth.deps import DispatcherPrincipal
 from app.common.responses import GeoJSONResponse
-from app.deps import ResourcesDep, SessionDep
+from app.deps import ArrivedDep, ResourcesDep, SessionDep
 from app.errors import PROBLEM_MEDIA_TYPE, problem_responses
 from app.idempotency.service import normalise_key
 from app.plans.schemas import PlanOut, PlanRequest, RouteCollection
@@ -21,9 +21,12 @@ PlanId = Annotated[str, Path(max_length=64)]
 
 
 def plan_service(
-    session: SessionDep, resources: ResourcesDep, principal: DispatcherPrincipal
+    session: SessionDep,
+    resources: ResourcesDep,
+    principal: DispatcherPrincipal,
+    arrived_s: ArrivedDep,
 ) -> PlanService:
-    return PlanService(session, resources, principal.tenant_id)
+    return PlanService(session, resources, principal.tenant_id, arrived_s)
 
 
 Plans = Annotated[PlanService, Depends(plan_service)]
@@ -60,8 +63,11 @@ def create_plan(
     ] = None,
 ) -> JSONResponse:
     """Plan a delivery job from `depot` ([lon, lat], on the ground) in the city's current
-    building version, within PLANNER_PLANNING_TIME_BUDGET_S (10 s; `planning_timeout` when it
-    runs out, never a partial route), in a worker thread. At most
+    building version, in a worker thread, within its time budget (`options.time_budget_s`, at
+    most and by default PLANNER_PLANNING_TIME_BUDGET_S, 10 s) counted from the request's
+    arrival, queueing included: the answer comes within the budget plus 0.25 s
+    (`planning_timeout` when it runs out, never a partial route; 503 `planner_busy` with
+    Retry-After when no planning slot freed within half the budget). At most
     PLANNER_MAX_DELIVERIES_PER_PLAN deliveries (200; `too_many_deliveries`); request bodies up
     to PLANNER_MAX_REQUEST_BYTES (1 MiB; 413 `payload_too_large`). Deliveries that cannot be
     served (payload too heavy, inside a building's safety zone, unreachable) are listed in

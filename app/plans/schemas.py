@@ -8,7 +8,7 @@ from typing import Literal
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 from app.common.geojson import ALTITUDE_REFERENCE, Feature, GroundPosition
-from app.paths.schemas import LegOptions, VehicleChoice
+from app.paths.schemas import PathOptions, VehicleChoice
 from core.routing.engine import DEFAULT_METHOD, METHODS
 
 PlanStatus = Literal["complete", "partial", "infeasible"]
@@ -19,10 +19,10 @@ class Delivery(BaseModel):
 
     id: str = Field(min_length=1, max_length=200)
     location: GroundPosition
-    payload_kg: float = Field(ge=0, le=1000, description="Parcel mass (kg).")
+    payload_kg: float = Field(ge=0, le=1000, description="Parcel mass (kg), taken to 1 g.")
 
 
-class PlanOptions(LegOptions):
+class PlanOptions(PathOptions):
     method: str = Field(
         default=DEFAULT_METHOD,
         description="Sequencing method of the core.",

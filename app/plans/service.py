@@ -1,5 +1,5 @@
 """Delivery jobs: validate, load the city version and stations, plan off the event loop within
-the time budget, store the answer, and read it back unchanged."""
+the request's budget, store the answer, and read it back unchanged."""
 
 from __future__ import annotations
 
@@ -23,14 +23,17 @@ from app.errors import (
     UnprocessableError,
 )
 from app.idempotency.service import IdempotencyStore, Stored, fingerprint, purge_expired
+from app.paths.geometry import MASS_DECIMALS, rounded, rounding_allowance_wh
 from app.paths.schemas import leg_params
 from app.planning import (
     PlanningContext,
+    RequestBudget,
     check_safety_distance,
     load_context,
     local_point,
     planning_slot,
     prepare_layer,
+    request_budget,
 )
 from app.plans import render
 from app.plans.models import PlanRecord
@@ -40,7 +43,13 @@ from app.resources import Resources
 from core.leg_planner import VERIFY_SLACK_M
 from core.model import PlanningParams, PlanningTimeoutError
 from core.routing import plan_deliveries
-from core.routing.types import ChargingStation, Customer, DeliveryJob, RoutingOptions
+from core.routing.types import (
+    ChargingStation,
+    Customer,
+    DeliveryJob,
+    DeliveryPlan,
+    RoutingOptions,
+)
 
 
 @dataclass(frozen=True)
@@ -55,10 +64,13 @@ class PlanAnswer:
 
 
 class PlanService:
-    def __init__(self, session: Session, resources: Resources, tenant_id: str) -> None:
+    def __init__(
+        self, session: Session, resources: Resources, tenant_id: str, arrived_s: float
+    ) -> None:
         self.session = session
         self.resources = resources
         self.tenant_id = tenant_id
+        self.arrived_s = arrived_s
         self.plans = PlanRepository(session)
 
     def create(self, request: PlanRequest, idempotency_key: str | None = None) -> PlanAnswer:
@@ -102,6 +114,7 @@ class PlanService:
         self, request: PlanRequest, claim: tuple[IdempotencyStore, int] | None
     ) -> dict[str, Any]:
         settings = self.resources.settings
+        budget = request_budget(self.arrived_s, request.options.time_budget_s, settings)
         check_safety_distance(request.options.safety_distance_m, settings)
         if len(request.deliveries) > settings.max_deliveries_per_plan:
             raise TooManyDeliveries(
@@ -116,45 +129,21 @@ class PlanService:
             else []
         )
         station_positions = [(s.station_id, [s.lon, s.lat]) for s in stations]
-        context = load_context(self.session, self.resources, request, self.tenant_id)
+        context = load_context(self.session, self.resources, request, self.tenant_id, budget)
         job = self._job(request, context, station_positions)
-        with planning_slot(self.resources):
-            # The budget starts with the slot, once the version's index is ready: waiting for
-            # either has its own bound (503 planner_busy / city_index_building).
-            deadline = time.monotonic() + settings.planning_time_budget_s
-            budget_s = prepare_layer(context.model, request.options.safety_distance_m, deadline)
-            try:
-                params = PlanningParams(**leg_params(request.options, budget_s))
-                options = RoutingOptions(
-                    method=request.options.method,
-                    reserve_wh=request.options.reserve_wh,
-                    time_budget_s=budget_s,
-                    seed=request.options.seed,
-                )
-            except ValueError as exc:
-                raise UnprocessableError(str(exc)) from exc
-            began = time.perf_counter()
-            try:
-                plan = plan_deliveries(job, context.model.index, context.vehicle, params, options)
-            except PlanningTimeoutError as exc:
-                raise PlanningTimeout(str(exc)) from exc
-            except ValueError as exc:
-                raise UnprocessableError(str(exc)) from exc
-            finally:
-                self.resources.metrics.planning_duration.labels("plan").observe(
-                    time.perf_counter() - began
-                )
+        plan = self._plan(request, context, job, budget)
         count = len(request.deliveries)
+        rendered = render.render(plan, count, context.model.projection, context.vehicle)
         record = PlanRecord(
             tenant_id=self.tenant_id,
             city_id=context.model.city_id,
             city_version=context.model.version,
             vehicle_id=context.vehicle_id,
-            status=render.status_of(plan, count),
+            status=rendered.status,
             request_json=request.model_dump_json(),
-            summary_json=json.dumps(render.summary(plan, count)),
-            unserved_json=json.dumps(render.unserved(plan)),
-            route_json=json.dumps(render.route(plan, context.model.projection)),
+            summary_json=json.dumps(rendered.summary),
+            unserved_json=json.dumps(rendered.unserved),
+            route_json=json.dumps(rendered.route),
         )
         self.plans.add(record)
         if claim is not None:
@@ -162,6 +151,50 @@ class PlanService:
             store.complete(claim_id, record.id)
         self.session.commit()
         return _document(record)
+
+    def _plan(
+        self,
+        request: PlanRequest,
+        context: PlanningContext,
+        job: DeliveryJob,
+        budget: RequestBudget,
+    ) -> DeliveryPlan:
+        """Plan within what is left of the budget once a slot is free. The core keeps the
+        rounding allowance of the battery free, so the rounded figures keep the limit too."""
+        usable_wh = context.vehicle.battery_wh - request.options.reserve_wh
+        with planning_slot(self.resources, self.tenant_id, budget):
+            budget_s = prepare_layer(
+                context.model, request.options.safety_distance_m, budget.deadline_s
+            )
+            try:
+                params = PlanningParams(**leg_params(request.options, budget_s))
+                options = RoutingOptions(
+                    method=request.options.method,
+                    reserve_wh=request.options.reserve_wh
+                    + rounding_allowance_wh(max(usable_wh, 0.0), len(job.customers)),
+                    time_budget_s=budget_s,
+                    seed=request.options.seed,
+                )
+            except ValueError as exc:
+                raise UnprocessableError(str(exc)) from exc
+            began = time.monotonic()
+            try:
+                return plan_deliveries(
+                    job,
+                    context.model.index,
+                    context.vehicle,
+                    params,
+                    options,
+                    leg_planner=self.resources.leg_planner,
+                )
+            except PlanningTimeoutError as exc:
+                raise PlanningTimeout(str(exc)) from exc
+            except ValueError as exc:
+                raise UnprocessableError(str(exc)) from exc
+            finally:
+                self.resources.metrics.planning_duration.labels("plan").observe(
+                    time.monotonic() - began
+                )
 
     def _job(
         self,
@@ -189,7 +222,9 @@ class PlanService:
         customers = []
         for index, delivery in enumerate(request.deliveries):
             x, y, _ = local_point(model, delivery.location, radius, f"deliveries[{index}]")
-            customers.append(Customer(delivery.id, x, y, delivery.payload_kg))
+            customers.append(
+                Customer(delivery.id, x, y, rounded(delivery.payload_kg, MASS_DECIMALS))
+            )
         charging = []
         for station_id, position in stations:
             x, y, _ = local_point(model, position, radius, f"station {station_id}")

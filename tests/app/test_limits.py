@@ -3,6 +3,7 @@ vertices, stations, deliveries (422 with their own codes), safety distances and 
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable, Iterator
 
 from fastapi.testclient import TestClient
@@ -167,6 +168,9 @@ def test_nul_characters_are_refused_everywhere(client: TestClient) -> None:
 
 
 def test_planning_slots_queue_then_answer_busy(make_client: MakeClient) -> None:
+    """With the one slot held, a request waits (at most PLANNER_PLANNING_QUEUE_WAIT_S, and
+    never more than half its budget), then answers 503 with the time by which the holder
+    will have let go."""
     client = make_client(planning_concurrency=1, planning_queue_wait_s=0.2)
     city_id = city_with_buildings(client)
     vehicle_id = client.post("/v1/vehicles", json={}).json()["id"]
@@ -176,15 +180,13 @@ def test_planning_slots_queue_then_answer_busy(make_client: MakeClient) -> None:
         "start": lonlat(-150, -150),
         "goal": lonlat(150, 150),
     }
-    slots = client.app.state.resources.planning_slots  # type: ignore[attr-defined]
-    assert slots.acquire(timeout=1)
-    try:
+    gate = client.app.state.resources.planning_gate  # type: ignore[attr-defined]
+    now = time.monotonic()
+    with gate.slot("someone", now + 1.0, now + 2.5):
         response = client.post("/v1/paths", json=path)
         assert_problem(response, 503, "planner_busy")
-        assert response.headers["Retry-After"] == "2"
+        assert response.headers["Retry-After"] in ("2", "3")
         assert_problem(
             client.post("/v1/plans", json=_job(city_id, vehicle_id)), 503, "planner_busy"
         )
-    finally:
-        slots.release()
     assert client.post("/v1/paths", json=path).status_code == 200
