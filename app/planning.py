@@ -5,8 +5,8 @@ core's failures to stable error codes.
 A request's budget runs from its arrival (app/ops/arrival.py) on the one clock,
 time.monotonic: waiting for the city's index and for a planning slot counts against it, and
 a request waits at most half its budget before it answers 503 (`city_index_building`,
-`planner_busy`) rather than plan with too little left. The planner gets what is left; the
-answer is out within the budget plus ANSWER_SLACK_S.
+`planner_busy`) rather than plan with too little left. The planner gets what is left less a
+reserve for the answer; the answer is out within the budget plus ANSWER_SLACK_S.
 
 The database session is closed before the planner runs, so a long plan never holds a pooled
 connection; the loaded city version is immutable, so planning needs nothing else from the
@@ -49,11 +49,18 @@ FAILURE_CODES = {
 
 
 ANSWER_SLACK_S = 0.25
-"""What a path or plan may take beyond its budget: the leg planner's last step past the
-deadline (its checks sit between steps), rendering and storing the answer."""
+"""What a path or plan may take beyond its budget: the leg planner's last step past its
+deadline (its checks sit between steps; measured up to 0.13 s), and whatever the answer
+takes beyond its reserve below."""
 
 QUEUE_SHARE = 0.5
 """Share of its budget a request may spend waiting (for the index, for a slot) before 503."""
+
+ANSWER_RESERVE_BASE_S = 0.02
+ANSWER_RESERVE_PER_STOP_S = 0.003
+"""The planner stops this long before the deadline, to leave time for rendering and storing
+the answer: measured 2-3 ms per delivery (0.24-0.28 s after planning for a 120-delivery,
+660 kB plan in the demo city, on the shared 2-core machine)."""
 
 
 @dataclass(frozen=True)
@@ -68,6 +75,11 @@ class RequestBudget:
     @property
     def deadline_s(self) -> float:
         return self.arrived_s + self.budget_s
+
+    def planning_deadline_s(self, stops: int) -> float:
+        """When the planner must be done for an answer of `stops` stops (a path: 1) to be out
+        by the deadline."""
+        return self.deadline_s - ANSWER_RESERVE_BASE_S - ANSWER_RESERVE_PER_STOP_S * stops
 
     def wait_s(self, longest_s: float) -> float:
         """How long the request may still wait, at most `longest_s`."""

@@ -68,7 +68,9 @@ class PathService:
         start = local_point(model, request.start, settings.max_city_radius_m, "start")
         goal = local_point(model, request.goal, settings.max_city_radius_m, "goal")
         with planning_slot(self.resources, self.tenant_id, budget):
-            budget_s = prepare_layer(model, request.options.safety_distance_m, budget.deadline_s)
+            budget_s = prepare_layer(
+                model, request.options.safety_distance_m, budget.planning_deadline_s(1)
+            )
             try:
                 params = PlanningParams(**leg_params(request.options, budget_s))
             except ValueError as exc:

@@ -150,7 +150,7 @@ class PlanService:
             store, claim_id = claim
             store.complete(claim_id, record.id)
         self.session.commit()
-        return _document(record)
+        return _document(record, rendered)
 
     def _plan(
         self,
@@ -164,7 +164,9 @@ class PlanService:
         usable_wh = context.vehicle.battery_wh - request.options.reserve_wh
         with planning_slot(self.resources, self.tenant_id, budget):
             budget_s = prepare_layer(
-                context.model, request.options.safety_distance_m, budget.deadline_s
+                context.model,
+                request.options.safety_distance_m,
+                budget.planning_deadline_s(len(job.customers)),
             )
             try:
                 params = PlanningParams(**leg_params(request.options, budget_s))
@@ -263,7 +265,9 @@ def _check_unique_ids(request: PlanRequest) -> None:
         raise DuplicateDeliveryId(errors=duplicates)
 
 
-def _document(record: PlanRecord) -> dict[str, Any]:
+def _document(record: PlanRecord, rendered: render.RenderedPlan | None = None) -> dict[str, Any]:
+    """The plan as answered; from the stored JSON, or from what was just rendered and stored
+    (the same content, without parsing a large route back)."""
     return {
         "id": record.id,
         "status": record.status,
@@ -271,7 +275,7 @@ def _document(record: PlanRecord) -> dict[str, Any]:
         "city_version": record.city_version,
         "vehicle_id": record.vehicle_id,
         "created_at": record.created_at.isoformat(),
-        "summary": json.loads(record.summary_json),
-        "unserved": json.loads(record.unserved_json),
-        "route": json.loads(record.route_json),
+        "summary": rendered.summary if rendered else json.loads(record.summary_json),
+        "unserved": rendered.unserved if rendered else json.loads(record.unserved_json),
+        "route": rendered.route if rendered else json.loads(record.route_json),
     }
