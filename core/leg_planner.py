@@ -428,6 +428,8 @@ def _level_fallback(
         # Each altitude gets a share of what is left: a level that is walled in can take
         # long to prove so, and must not starve the other.
         now = time.monotonic()
+        if now >= settings.deadline:
+            break  # building this level's graph would only overrun the budget
         share = min(settings.deadline, now + FALLBACK_SHARE * (settings.deadline - now))
         path = shortest_level_path(
             layer,
