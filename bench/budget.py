@@ -12,6 +12,9 @@ in 15 m streets, where one leg takes the leg planner about a second) for tenant 
 2. Fair sharing: tenant B posts 20 short paths alone (the baseline), then again while tenant
    A keeps `--busy` slow plans in flight; prints B's median and max latency in both and their
    ratio, and A's answers (statuses, worst time past the budget).
+3. The leg planner alone, in process, in the same grid: how far a leg runs past its own
+   budget (budgets 0.05-2 s, both vehicle kinds, three legs each), median and max. This is
+   what the service's 0.25 s slack must cover.
 
 Only settings-level budgets are used, so the same command runs against older checkouts.
 """
@@ -32,6 +35,9 @@ import numpy as np
 
 from app.cities.projection import LocalProjection
 from bench.server import AUTH, serve
+from core.leg_planner import plan_leg
+from core.model import Building, PlanningParams, Vehicle
+from core.obstacles import ObstacleIndex
 
 CENTER = (24.9384, 60.1699)
 PROJECTION = LocalProjection(*CENTER)
@@ -101,6 +107,38 @@ def main() -> None:
         }
         with serve(environment, log_path=Path(folder) / "server.log") as url:
             run(url, args)
+    leg_overshoot()
+
+
+def leg_overshoot() -> None:
+    import shapely
+
+    grid = ObstacleIndex(
+        [
+            Building(shapely.box(x, y, x + 25, y + 25), 150.0, f"b{i}-{j}")
+            for i in range(12)
+            for j in range(12)
+            for x, y in [(-240.0 + 40 * i, -240.0 + 40 * j)]
+        ]
+    )
+    grid.layer(5.0)
+    legs = [
+        ((-250.0, -250.0, 0.0), (245.0, 245.0, 0.0)),
+        ((-250.0, -7.0, 0.0), (245.0, 12.5, 0.0)),
+        ((-207.5, -207.5, 0.0), (152.5, 152.5, 0.0)),
+    ]
+    over = []
+    for vertical in (True, False):
+        for budget_s in (0.05, 0.2, 0.5, 0.8, 1.2, 1.6, 2.0):
+            for start, goal in legs:
+                params = PlanningParams(time_budget_s=budget_s)
+                began = time.monotonic()
+                plan_leg(start, goal, grid, Vehicle(vertical_takeoff=vertical), params, 1.0)
+                over.append(time.monotonic() - began - budget_s)
+    print(
+        f"leg planner past its own budget ({len(over)} legs): median "
+        f"{statistics.median(over):+.3f} s, max {max(over):+.3f} s"
+    )
 
 
 def run(url: str, args: argparse.Namespace) -> None:
