@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import json
 import sys
+import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -212,7 +213,7 @@ def plan(
         raise typer.BadParameter(str(exc), param_hint="JOB") from exc
     with _session() as (session, resources):
         try:
-            answer = PlanService(session, resources, tenant).create(request)
+            answer = PlanService(session, resources, tenant, time.monotonic()).create(request)
         except ProblemError as error:
             raise _fail(error) from error
     document = answer.document
@@ -257,7 +258,9 @@ def export(
         raise typer.BadParameter(str(exc)) from exc
     with _session() as (session, resources):
         try:
-            mission = MissionService(session, resources, tenant).for_plan(plan_id, query)
+            mission = MissionService(session, resources, tenant, time.monotonic()).for_plan(
+                plan_id, query
+            )
         except ProblemError as error:
             raise _fail(error) from error
     target = output or Path(mission.filename)

@@ -23,6 +23,7 @@ from app.errors import document_problems, install_handlers
 from app.idempotency.service import purge_expired
 from app.missions.router import router as missions_router
 from app.ops.access_log import AccessLog, configure_logging
+from app.ops.arrival import RequestArrival
 from app.ops.body_limit import BodyLimit
 from app.ops.metrics import Metrics, RequestTimer
 from app.ops.router import router as ops_router
@@ -102,6 +103,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     # body is compressed chunk by chunk.
     app.add_middleware(GZipMiddleware, minimum_size=GZIP_MINIMUM_BYTES, compresslevel=GZIP_LEVEL)
     app.add_middleware(AccessLog, enabled=settings.log_requests)
+    app.add_middleware(RequestArrival)
     for router in (
         ops_router,
         problems_router,

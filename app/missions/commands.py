@@ -17,7 +17,7 @@ import numpy as np
 from pymavlink.dialects.v20 import common as mavlink
 
 from app.cities.projection import LocalProjection
-from app.paths.geometry import HEIGHT_DECIMALS, LONLAT_DECIMALS
+from app.paths.geometry import DEGREE_DECIMALS, HEIGHT_DECIMALS
 from core.mission.items import WINCH_RATE_MPS, ItemKind, Mission, MissionItem
 
 GRIPPER_INSTANCE = 1
@@ -49,7 +49,7 @@ def mavlink_items(mission: Mission, projection: LocalProjection) -> list[Mavlink
     ys = np.array([item.y_m for item in mission.items])
     lon, lat = projection.to_wgs84(xs, ys) if len(xs) else (xs, ys)
     return [
-        _command(item, round(float(la), LONLAT_DECIMALS), round(float(lo), LONLAT_DECIMALS))
+        _command(item, round(float(la), DEGREE_DECIMALS), round(float(lo), DEGREE_DECIMALS))
         for item, lo, la in zip(mission.items, lon, lat, strict=True)
     ]
 
@@ -57,7 +57,7 @@ def mavlink_items(mission: Mission, projection: LocalProjection) -> list[Mavlink
 def home_position(mission: Mission, projection: LocalProjection) -> tuple[float, float]:
     """(latitude, longitude) of the take-off point."""
     lon, lat = projection.to_wgs84(np.array([mission.home_x_m]), np.array([mission.home_y_m]))
-    return round(float(lat[0]), LONLAT_DECIMALS), round(float(lon[0]), LONLAT_DECIMALS)
+    return round(float(lat[0]), DEGREE_DECIMALS), round(float(lon[0]), DEGREE_DECIMALS)
 
 
 def _command(item: MissionItem, lat: float, lon: float) -> MavlinkItem:

@@ -11,7 +11,7 @@ import simplekml
 
 from app.cities.projection import LocalProjection
 from app.missions.trips import RouteTrip
-from app.paths.geometry import HEIGHT_DECIMALS, LONLAT_DECIMALS
+from app.paths.geometry import DEGREE_DECIMALS, HEIGHT_DECIMALS
 from core.mission.items import Mission
 
 LINE_COLOURS = ("ff0078ff", "ff00c800", "ffc800c8", "ff00c8c8", "ffc86400")
@@ -38,8 +38,8 @@ def kml_text(title: str, trips: list[KmlTrip], projection: LocalProjection) -> s
             name=f"Trip {entry.trip.number}: {entry.mission.waypoint_count} waypoints",
             coords=[
                 (
-                    round(float(a), LONLAT_DECIMALS),
-                    round(float(b), LONLAT_DECIMALS),
+                    round(float(a), DEGREE_DECIMALS),
+                    round(float(b), DEGREE_DECIMALS),
                     round(float(max(h, 0.0)), HEIGHT_DECIMALS),
                 )
                 for a, b, h in zip(lon, lat, waypoints[:, 2], strict=True)

@@ -8,7 +8,7 @@ from fastapi import APIRouter, Depends, Path, Query
 from fastapi.responses import Response
 
 from app.auth.deps import DispatcherPrincipal
-from app.deps import ResourcesDep, SessionDep
+from app.deps import ArrivedDep, ResourcesDep, SessionDep
 from app.errors import problem_responses
 from app.missions.examples import KML, MAVLINK_WPL, QGC_PLAN, ZIP
 from app.missions.schemas import MissionFormat, MissionQuery
@@ -19,9 +19,12 @@ router = APIRouter(tags=["missions"])
 
 
 def mission_service(
-    session: SessionDep, resources: ResourcesDep, principal: DispatcherPrincipal
+    session: SessionDep,
+    resources: ResourcesDep,
+    principal: DispatcherPrincipal,
+    arrived_s: ArrivedDep,
 ) -> MissionService:
-    return MissionService(session, resources, principal.tenant_id)
+    return MissionService(session, resources, principal.tenant_id, arrived_s)
 
 
 Missions = Annotated[MissionService, Depends(mission_service)]

@@ -34,7 +34,13 @@ from app.missions.trips import RouteTrip, path_trip, route_trips
 from app.missions.wpl import wpl_text
 from app.paths.schemas import LegOptions, PathRequest
 from app.paths.service import PathService
-from app.planning import PlanningContext, load_context, planning_slot
+from app.planning import (
+    PlanningContext,
+    RequestBudget,
+    load_context,
+    planning_slot,
+    request_budget,
+)
 from app.plans.repository import PlanRepository
 from app.plans.schemas import PlanRequest
 from app.resources import Resources
@@ -71,10 +77,13 @@ class _TripMission:
 
 
 class MissionService:
-    def __init__(self, session: Session, resources: Resources, tenant_id: str) -> None:
+    def __init__(
+        self, session: Session, resources: Resources, tenant_id: str, arrived_s: float
+    ) -> None:
         self.session = session
         self.resources = resources
         self.tenant_id = tenant_id
+        self.arrived_s = arrived_s
 
     def for_plan(self, plan_id: str, query: MissionQuery) -> MissionFile:
         record = PlanRepository(self.session).get(plan_id, self.tenant_id)
@@ -89,22 +98,28 @@ class MissionService:
                 raise TripNotFound(f"plan {plan_id!r} has {len(trips)} trip(s), numbered from 0")
             trips = chosen
         planned_version = record.city_version
-        context = load_context(self.session, self.resources, request, self.tenant_id)
-        missions = self._missions(trips, context, request.options, query, planned_version)
+        budget = request_budget(self.arrived_s, None, self.resources.settings)
+        context = load_context(self.session, self.resources, request, self.tenant_id, budget)
+        missions = self._missions(trips, context, budget, request.options, query, planned_version)
         return _render(f"plan-{plan_id}", missions, context, query, single=query.trip is not None)
 
     def for_path(self, request: PathRequest, query: MissionQuery) -> MissionFile:
-        feature = PathService(self.session, self.resources, self.tenant_id).plan(request)
+        paths = PathService(self.session, self.resources, self.tenant_id, self.arrived_s)
+        feature = paths.plan(request)
         trip = path_trip(feature["geometry"]["coordinates"])
-        context = load_context(self.session, self.resources, request, self.tenant_id)
+        budget = request_budget(
+            self.arrived_s, request.options.time_budget_s, self.resources.settings
+        )
+        context = load_context(self.session, self.resources, request, self.tenant_id, budget)
         planned_version = int(feature["properties"]["city_version"])
-        missions = self._missions([trip], context, request.options, query, planned_version)
+        missions = self._missions([trip], context, budget, request.options, query, planned_version)
         return _render("path", missions, context, query, single=True)
 
     def _missions(
         self,
         trips: list[RouteTrip],
         context: PlanningContext,
+        budget: RequestBudget,
         options: LegOptions,
         query: MissionQuery,
         planned_version: int,
@@ -134,7 +149,7 @@ class MissionService:
         )
         prisms = model.index.prisms
         result = []
-        with planning_slot(self.resources):
+        with planning_slot(self.resources, self.tenant_id, budget):
             for trip in trips:
                 legs = trip.local_legs(model.projection)
                 if planned_version != model.version:

@@ -14,7 +14,7 @@ from app.common.geojson import (
     LineString,
     Point,
 )
-from app.paths.schemas import LegOptions, VehicleChoice
+from app.paths.schemas import PathOptions, VehicleChoice
 from app.plans.examples import PLAN_OUT, PLAN_REQUEST, ROUTE
 from core.routing.engine import DEFAULT_METHOD, METHODS
 
@@ -22,7 +22,7 @@ PlanStatus = Literal["complete", "partial", "infeasible"]
 StopKind = Literal["depot", "customer", "charging_station"]
 """The API's names of the core's stop kinds (`app.plans.render.STOP_KINDS`)."""
 UnservedReason = Literal["payload_too_heavy", "unreachable", "in_safety_zone", "no_leg"]
-"""The core's reasons (`core.routing.types.UNSERVED_REASONS`)."""
+"""The core's reasons (`core.routing.solution.UnservedReason`)."""
 
 
 class Delivery(BaseModel):
@@ -30,10 +30,10 @@ class Delivery(BaseModel):
 
     id: str = Field(min_length=1, max_length=200)
     location: GroundPosition
-    payload_kg: float = Field(ge=0, le=1000, description="Parcel mass (kg).")
+    payload_kg: float = Field(ge=0, le=1000, description="Parcel mass (kg), taken to 1 g.")
 
 
-class PlanOptions(LegOptions):
+class PlanOptions(PathOptions):
     method: str = Field(
         default=DEFAULT_METHOD,
         description="Sequencing method of the core.",

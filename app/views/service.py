@@ -9,6 +9,7 @@ hook, returning every volume of the city as `{"id", "polygon": [[lon, lat], ...]
 from __future__ import annotations
 
 import json
+import time
 from typing import Any
 
 import numpy as np
@@ -18,7 +19,7 @@ from sqlalchemy.orm import Session
 from app.cities.projection import LocalProjection
 from app.cities.repository import CityRepository
 from app.errors import PlanNotFound
-from app.planning import load_context
+from app.planning import load_context, request_budget
 from app.plans.repository import PlanRepository
 from app.plans.schemas import PlanRequest
 from app.resources import Resources
@@ -55,7 +56,8 @@ class ViewService:
         request = PlanRequest.model_validate_json(record.request_json)
         route = json.loads(record.route_json)
         summary = json.loads(record.summary_json)
-        context = load_context(self.session, self.resources, request, self.tenant_id)
+        budget = request_budget(time.monotonic(), None, self.resources.settings)
+        context = load_context(self.session, self.resources, request, self.tenant_id, budget)
         legs = [f for f in route["features"] if f["properties"]["kind"] == "leg"]
         stops = [f for f in route["features"] if f["geometry"]["type"] == "Point"]
         parcels = {d.id: d.payload_kg for d in request.deliveries}

@@ -66,7 +66,7 @@ def test_import_plan_export_and_render(env: dict[str, str], tmp_path: Path) -> N
     assert picture.stat().st_size > 20_000
 
 
-def test_errors_are_reported_with_their_code(env: dict[str, str], tmp_path: Path) -> None:
+def test_errors_are_reported_with_their_code(env: dict[str, str]) -> None:
     result = CliRunner().invoke(cli, ["export", "no-such-plan"], env=env)
     assert result.exit_code == 1
     assert "plan_not_found" in result.output

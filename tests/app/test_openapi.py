@@ -17,7 +17,7 @@ from app.paths.schemas import DecisionAction
 from app.planning import FAILURE_CODES
 from app.plans.render import STOP_KINDS
 from core.routing.engine import METHODS
-from core.routing.types import UNSERVED_REASONS
+from core.routing.solution import UnservedReason
 
 
 def test_committed_openapi_is_current() -> None:
@@ -139,7 +139,9 @@ def test_the_vocabularies_that_drive_behaviour_are_enums() -> None:
     document = json.loads(openapi_text())
     assert _enum(document, "DecisionOut", "action") == set(get_args(DecisionAction))
     assert _enum(document, "StopProperties", "kind") == set(STOP_KINDS.values())
-    assert _enum(document, "UnservedDelivery", "reason") == set(UNSERVED_REASONS)
+    assert _enum(document, "UnservedDelivery", "reason") == {
+        str(reason) for reason in UnservedReason
+    }
     assert _enum(document, "Problem", "code") == set(CATALOGUE)
     assert _enum(document, "PlanOut", "status") == {"complete", "partial", "infeasible"}
     assert _enum(document, "KeyCreate", "role") == set(ROLES)

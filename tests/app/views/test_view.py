@@ -72,7 +72,7 @@ def test_the_view_renders_in_headless_chromium(
         "floor_m": 0.0,
         "ceiling_m": 120.0,
     }
-    monkeypatch.setattr("app.views.service.restriction_volumes", lambda city_id: [volume])
+    monkeypatch.setattr("app.views.service.restriction_volumes", lambda _city_id: [volume])
     response = _view(sqlite_client, plan_id)
     with opened(response.content, dict(response.headers)) as view:
         assert view.errors == []
