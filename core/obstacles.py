@@ -127,6 +127,18 @@ def _fit_city(
     return result
 
 
+def building_envelopes(
+    buildings: Sequence[Building], safety_distance_m: float
+) -> list[tuple[Envelope, ...]]:
+    """Each building's envelopes at `safety_distance_m`, in building order: exactly those an
+    `EnvelopeLayer` of these buildings keeps clear of (one, or several for a footprint that is
+    split). Each building is fitted on its own, so any subset gives the same envelopes."""
+    envelopes: list[list[Envelope]] = [[] for _ in buildings]
+    for envelope, _part, owner in _fit_city(buildings, safety_distance_m):
+        envelopes[owner].append(envelope)
+    return [tuple(parts) for parts in envelopes]
+
+
 class EnvelopeLayer:
     """All envelopes of a city for one safety distance, as arrays plus a spatial index.
 

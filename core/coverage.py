@@ -1,0 +1,128 @@
+"""The area a city's data describes: where the planner may fly at all.
+
+Outside the area its buildings were uploaded for, the service knows nothing, and nothing unknown
+is free airspace. A city's coverage is a polygon in its local metres: by default the convex hull
+of its buildings' footprints grown by a margin (`building_coverage`), or one its operator gives.
+Every end of a leg must lie in it, and every planned path must stay in it (`path_exit`), judged
+on the path's own polyline, not only on its samples.
+
+Pure geometry: shapely and numpy in, plain values out.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import TypeAlias
+
+import numpy as np
+import shapely
+from numpy.typing import NDArray
+from shapely.geometry import MultiPolygon, Polygon
+from shapely.geometry.base import BaseGeometry
+
+from core.model import FloatArray
+
+Coverage: TypeAlias = Polygon | MultiPolygon
+"""A coverage area: a valid, non-empty Polygon or MultiPolygon in local metres."""
+
+BOUNDARY_TOLERANCE_M = 1e-6
+"""A point this close to the boundary counts as inside: a position the service itself rounded
+onto the boundary must not flip to outside."""
+
+
+@dataclass(frozen=True)
+class CoverageExit:
+    """Where a path first leaves its coverage: the last sample inside before the exit and the
+    first point of the path outside (local metres)."""
+
+    sample_index: int
+    x_m: float
+    y_m: float
+
+
+def building_coverage(
+    footprints: Sequence[BaseGeometry], margin_m: float, radius_m: float | None = None
+) -> Coverage | None:
+    """The convex hull of `footprints` grown by `margin_m`, clipped to the disc of `radius_m`
+    around the origin when given; None for no footprints (no buildings: no coverage).
+
+    A convex hull is what "the area the uploaded buildings cover" can mean without guessing:
+    the operator uploaded every building between them. The margin lets depots and deliveries
+    sit in the open just beyond the outermost buildings and legs swing round them."""
+    if margin_m < 0:
+        raise ValueError("margin_m must be >= 0")
+    if not len(footprints):
+        return None
+    coordinates = shapely.get_coordinates(np.asarray(footprints, dtype=object))
+    if not len(coordinates):
+        return None
+    hull = shapely.convex_hull(shapely.multipoints(coordinates))
+    grown = hull.buffer(margin_m, quad_segs=16) if margin_m > 0 else hull
+    if radius_m is not None:
+        grown = clip_to_radius(grown, radius_m)
+    return polygonal(grown)
+
+
+def clip_to_radius(area: BaseGeometry, radius_m: float) -> BaseGeometry:
+    """`area` within `radius_m` of the origin (the city centre): the service never plans
+    farther out, so no coverage reaches beyond it."""
+    disc = shapely.Point(0.0, 0.0).buffer(radius_m, quad_segs=64)
+    return area.intersection(disc)
+
+
+def polygonal(geometry: BaseGeometry) -> Coverage | None:
+    """The polygonal part of `geometry` (made valid), or None when it has no area."""
+    if geometry.is_empty:
+        return None
+    if not geometry.is_valid:
+        geometry = shapely.make_valid(geometry)
+    polygons = [
+        part
+        for part in shapely.get_parts(geometry).tolist()
+        if isinstance(part, (Polygon, MultiPolygon)) and part.area > 0
+    ]
+    if not polygons:
+        return None
+    merged: BaseGeometry = shapely.union_all(polygons)
+    if isinstance(merged, (Polygon, MultiPolygon)) and not merged.is_empty:
+        return merged
+    return None
+
+
+def points_outside(coverage: Coverage, x_m: FloatArray, y_m: FloatArray) -> NDArray[np.bool_]:
+    """Boolean mask of the points (local metres) outside `coverage`."""
+    x = np.asarray(x_m, dtype=float)
+    y = np.asarray(y_m, dtype=float)
+    inside = shapely.intersects_xy(coverage, x, y)
+    if not inside.all():
+        near = shapely.dwithin(coverage, shapely.points(x, y), BOUNDARY_TOLERANCE_M)
+        inside = inside | near
+    outside: NDArray[np.bool_] = ~inside
+    return outside
+
+
+def path_exit(coverage: Coverage, samples: FloatArray) -> CoverageExit | None:
+    """Where the path through `samples` ((N, 2) or (N, 3), local metres) first leaves
+    `coverage`, or None when it stays inside.
+
+    The samples are tested first; when they are all inside, the polyline between them is
+    tested too (a chord can cut across a concave notch of the coverage between two samples)."""
+    points = np.asarray(samples, dtype=float)
+    if points.ndim != 2 or points.shape[1] < 2 or not len(points):
+        raise ValueError("samples must be an (N, 2) or (N, 3) array with N >= 1")
+    outside = points_outside(coverage, points[:, 0], points[:, 1])
+    if outside.any():
+        first = int(np.argmax(outside))
+        return CoverageExit(max(first - 1, 0), float(points[first, 0]), float(points[first, 1]))
+    if len(points) < 2:
+        return None
+    segments = shapely.linestrings(np.stack([points[:-1, :2], points[1:, :2]], axis=1))
+    for first in np.flatnonzero(~shapely.covers(coverage, segments)).tolist():
+        # Both ends are inside: the segment leaves only if more than the tolerance of it lies
+        # outside (a segment along the boundary is inside).
+        escape = shapely.difference(segments[first], coverage)
+        if escape.length > BOUNDARY_TOLERANCE_M:
+            x, y = shapely.get_coordinates(escape)[0]
+            return CoverageExit(int(first), float(x), float(y))
+    return None
