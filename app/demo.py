@@ -116,9 +116,7 @@ def seed_demo(session: Session, resources: Resources) -> bool:
         BuildingService(session, resources, tenant).upload(
             DEMO_ID, demo_buildings(), rule, None, False
         )
-        StationService(session, tenant, resources.settings.max_stations_per_city).replace(
-            DEMO_ID, demo_stations()
-        )
+        StationService(session, resources, tenant).replace(DEMO_ID, demo_stations())
         created = True
     if VehicleRepository(session).get(DEMO_ID, tenant) is None:
         VehicleService(session, tenant).create(VehicleCreate(name="Demo drone"), vehicle_id=DEMO_ID)

@@ -97,6 +97,11 @@ class PlanNotFound(NotFoundError):
     title = "Plan not found"
 
 
+class VersionNotFound(NotFoundError):
+    code = "version_not_found"
+    title = "Building version not found"
+
+
 class MalformedJson(ProblemError):
     status = 400
     code = "malformed_json"
@@ -142,6 +147,32 @@ class PayloadTooHeavy(UnprocessableError):
 class OutsideCity(UnprocessableError):
     code = "outside_city"
     title = "Position is too far from the city centre"
+
+
+class OutsideCoverage(UnprocessableError):
+    code = "outside_coverage"
+    title = "Position or path outside the area the city's data covers"
+
+
+class NoBuildings(ProblemError):
+    status = 409
+    code = "no_buildings"
+    title = "The city has no buildings, so no coverage: upload buildings first"
+
+
+class EmptyUpload(UnprocessableError):
+    code = "empty_upload"
+    title = "The upload has no features: pass allow_empty=true to store an empty city"
+
+
+class StationInSafetyZone(UnprocessableError):
+    code = "station_in_safety_zone"
+    title = "A charging station lies inside a building's safety zone; nothing was stored"
+
+
+class InvalidCoverage(UnprocessableError):
+    code = "invalid_coverage"
+    title = "The coverage is not a usable Polygon or MultiPolygon"
 
 
 class CityNotReady(ProblemError):

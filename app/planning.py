@@ -10,18 +10,22 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
 
+import numpy as np
 from sqlalchemy.orm import Session
 
 from app.cities.buildings import BuildingService
 from app.cities.cache import CityModel
+from app.cities.coverage import outside_items, planning_coverage, require_buildings
+from app.cities.projection import LocalProjection
 from app.cities.service import CityService
 from app.errors import (
     ErrorItem,
     OutsideCity,
+    OutsideCoverage,
     PayloadTooHeavy,
     PlannerBusy,
     PlanningTimeout,
@@ -31,7 +35,8 @@ from app.paths.schemas import VehicleChoice
 from app.resources import Resources
 from app.settings import Settings
 from app.vehicles.service import VehicleService
-from core.model import FailureReason, Vehicle
+from core.coverage import Coverage, path_exit
+from core.model import FailureReason, FloatArray, Vehicle
 
 FAILURE_CODES = {
     FailureReason.START_IN_SAFETY_ZONE: "start_in_safety_zone",
@@ -47,16 +52,73 @@ class PlanningContext:
     model: CityModel
     vehicle: Vehicle
     vehicle_id: str | None
+    coverage: Coverage
+    """Where this request may fly: the operator's coverage or the buildings' (prepared)."""
 
 
 def load_context(
     session: Session, resources: Resources, choice: VehicleChoice, tenant_id: str
 ) -> PlanningContext:
+    """The city version, its coverage and the vehicle; `no_buildings` for a city that has no
+    buildings and no coverage (nothing there is known, so nothing is planned)."""
     city = CityService(session, resources, tenant_id).require(choice.city_id)
+    require_buildings(city)
     vehicle = VehicleService(session, tenant_id).resolve(choice.vehicle_id, choice.vehicle)
     model = BuildingService(session, resources, tenant_id).city_model(city)
+    coverage = planning_coverage(city, model)
     session.close()
-    return PlanningContext(model=model, vehicle=vehicle, vehicle_id=choice.vehicle_id)
+    return PlanningContext(
+        model=model, vehicle=vehicle, vehicle_id=choice.vehicle_id, coverage=coverage
+    )
+
+
+def coverage_item(what: str, index: int | None = None, item_id: str | None = None) -> ErrorItem:
+    """An `outside_coverage` item naming a point of the request (`field`, and `index`/`id` for
+    a delivery)."""
+    return ErrorItem(
+        field=what,
+        index=index,
+        id=item_id,
+        reason="outside_coverage",
+        message=f"{what} is outside the city's coverage",
+    )
+
+
+def check_points_covered(
+    coverage: Coverage, points: Sequence[tuple[ErrorItem, float, float]]
+) -> None:
+    """422 `outside_coverage` listing every point (item, x, y in local metres) outside the
+    coverage."""
+    outside = outside_items(coverage, points)
+    if outside:
+        raise OutsideCoverage(
+            f"{len(outside)} position(s) outside the area the city's data covers; see "
+            "GET /v1/cities/{id}/coverage",
+            outside,
+        )
+
+
+def leg_exit_item(
+    coverage: Coverage,
+    samples: FloatArray,
+    projection: LocalProjection,
+    field: str,
+    what: str | None = None,
+) -> ErrorItem | None:
+    """An `outside_coverage` item when the sampled path leaves the coverage, naming where
+    (`field` of the answer, `index` of the last sample inside)."""
+    what = what or f"the {field}"
+    leaving = path_exit(coverage, samples)
+    if leaving is None:
+        return None
+    lon, lat = projection.to_wgs84(np.array([leaving.x_m]), np.array([leaving.y_m]))
+    return ErrorItem(
+        field=field,
+        index=leaving.sample_index,
+        reason="outside_coverage",
+        message=f"{what} leaves the city's coverage after position {leaving.sample_index}, at "
+        f"[{float(lon[0]):.7f}, {float(lat[0]):.7f}]",
+    )
 
 
 def check_safety_distance(safety_distance_m: float, settings: Settings) -> None:

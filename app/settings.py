@@ -48,6 +48,15 @@ class Settings(BaseSettings):
         gt=0,
         description="Features farther than this from the city centre are rejected.",
     )
+    coverage_margin_m: float = Field(
+        default=100.0,
+        ge=0,
+        le=5_000,
+        description="A city's default coverage is the convex hull of its buildings grown by "
+        "this much: room for depots and deliveries in the open beyond the outermost buildings "
+        "and for legs flying round them. Points and paths outside the coverage are refused "
+        "(422 outside_coverage).",
+    )
     default_safety_distance_m: float = Field(
         default=5.0,
         gt=0,

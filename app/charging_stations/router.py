@@ -28,13 +28,13 @@ CityId = Annotated[str, Path(max_length=64)]
 def station_reader(
     session: SessionDep, resources: ResourcesDep, principal: ReaderPrincipal
 ) -> StationService:
-    return StationService(session, principal.tenant_id, resources.settings.max_stations_per_city)
+    return StationService(session, resources, principal.tenant_id)
 
 
 def station_writer(
     session: SessionDep, resources: ResourcesDep, principal: OperatorPrincipal
 ) -> StationService:
-    return StationService(session, principal.tenant_id, resources.settings.max_stations_per_city)
+    return StationService(session, resources, principal.tenant_id)
 
 
 Stations = Annotated[StationService, Depends(station_reader)]
@@ -58,7 +58,10 @@ async def replace_stations(
     city_id: CityId, request: Request, stations: StationUploads
 ) -> StationUploadResult:
     """Replace the city's charging stations. Any invalid feature gives 422 listing every one,
-    and nothing is stored. Limits: PLANNER_MAX_UPLOAD_BYTES (413 `payload_too_large`),
+    and nothing is stored; so does a station outside the city's coverage (`outside_coverage`)
+    or inside a building's safety zone at PLANNER_DEFAULT_SAFETY_DISTANCE_M
+    (`station_in_safety_zone`). Stations need buildings to be checked against: a city without
+    any answers 409 `no_buildings`. Limits: PLANNER_MAX_UPLOAD_BYTES (413 `payload_too_large`),
     PLANNER_MAX_STATIONS_PER_CITY stations (1,000; 422 `too_many_stations`)."""
     body = await request.body()
     return await run_in_threadpool(lambda: stations.replace(city_id, decode_json(body)))

@@ -7,6 +7,7 @@ from typing import Any
 
 from sqlalchemy.orm import Session
 
+from app.charging_stations.checks import StationPoint, check_station_upload
 from app.charging_stations.repository import StationRepository
 from app.charging_stations.schemas import StationCollection, StationUploadResult
 from app.cities.geojson_import import MAX_ID_LENGTH, feature_list
@@ -14,6 +15,7 @@ from app.cities.repository import CityRepository
 from app.common.geojson import Feature, Geometry
 from app.common.pagination import PageParams
 from app.errors import CityNotFound, ErrorItem, InvalidCursor, InvalidFeatures, TooManyStations
+from app.resources import Resources
 
 
 class _Bad(Exception):
@@ -62,10 +64,11 @@ def _station(feature: Any, index: int) -> tuple[str, str | None, float, float]:
 
 
 class StationService:
-    def __init__(self, session: Session, tenant_id: str, max_stations: int) -> None:
+    def __init__(self, session: Session, resources: Resources, tenant_id: str) -> None:
         self.session = session
+        self.resources = resources
         self.tenant_id = tenant_id
-        self.max_stations = max_stations
+        self.max_stations = resources.settings.max_stations_per_city
         self.stations = StationRepository(session)
         self.cities = CityRepository(session)
 
@@ -81,7 +84,7 @@ class StationService:
                 f"{len(features)} stations; at most {self.max_stations} per city "
                 "(PLANNER_MAX_STATIONS_PER_CITY)"
             )
-        rows, errors, seen = [], [], set()
+        rows, errors, seen, points = [], [], set(), []
         for index, feature in enumerate(features):
             try:
                 station_id, name, lon, lat = _station(feature, index)
@@ -91,11 +94,13 @@ class StationService:
                 errors.append(ErrorItem(index=index, reason=bad.reason, message=str(bad)))
                 continue
             seen.add(station_id)
+            points.append(StationPoint(index, station_id, lon, lat))
             rows.append(
                 {"city_id": city_id, "station_id": station_id, "name": name, "lon": lon, "lat": lat}
             )
         if errors:
             raise InvalidFeatures(f"{len(errors)} invalid feature(s); nothing was stored", errors)
+        check_station_upload(self.session, self.resources, self.tenant_id, city_id, points)
         self.stations.replace(city_id, rows)
         self.session.commit()
         return StationUploadResult(city_id=city_id, station_count=len(rows))

@@ -8,6 +8,8 @@ are kept (a request that read the old pointer can still load them); older ones a
 
 from __future__ import annotations
 
+import json
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -25,8 +27,15 @@ from app.cities.geojson_import import (
 )
 from app.cities.models import City
 from app.cities.projection import LocalProjection
+from app.cities.repair import repair_outline, salvage_into
 from app.cities.repository import CityRepository
-from app.cities.schemas import BuildingCollection, BuildingUploadResult
+from app.cities.schemas import (
+    BuildingCollection,
+    BuildingUploadResult,
+    BuildingVersionOut,
+    FeatureRepair,
+    RepairAction,
+)
 from app.cities.service import CityService, city_out
 from app.common.etag import if_match_passes, version_etag
 from app.common.geojson import Feature, Geometry
@@ -35,6 +44,7 @@ from app.errors import (
     CityIndexBuilding,
     CityNotFound,
     CityNotReady,
+    EmptyUpload,
     ErrorItem,
     InvalidCursor,
     InvalidFeatures,
@@ -42,11 +52,13 @@ from app.errors import (
     PreconditionFailed,
     TooManyBuildings,
     TooManyVertices,
+    VersionNotFound,
 )
 from app.resources import Resources
-from core.envelope import fit_envelope
+from core.coverage import building_coverage
+from core.envelope import Envelope
 from core.model import Building
-from core.obstacles import ObstacleIndex
+from core.obstacles import ObstacleIndex, building_envelopes
 
 INDEX_RETRY_AFTER_S = 5
 """Retry-After (s) when a city version's obstacle index is still being built."""
@@ -125,16 +137,26 @@ class BuildingService:
         id_property: str | None,
         skip_invalid: bool,
         if_match: frozenset[str] | None = None,
+        allow_empty: bool = False,
     ) -> BuildingUploadResult:
         """Validate, then write the new version with the city row locked. `if_match` is
         checked under that lock, so two operators uploading from the same version cannot both
-        win: the second gets 412."""
+        win: the second gets 412. With `skip_invalid` nothing with an area is left out
+        (`app.cities.repair`); an empty upload needs `allow_empty` (an empty city has no
+        coverage, so nothing can be planned in it)."""
         settings = self.resources.settings
         features = feature_list(document)
+        if not features and not allow_empty:
+            raise EmptyUpload(
+                "the FeatureCollection has no features; an empty city has no coverage and "
+                "refuses every path and plan (no_buildings). Pass allow_empty=true to store it"
+            )
         check_upload_limits(
             features, settings.max_buildings_per_city, settings.max_vertices_per_building
         )
         parsed = parse_buildings(features, rule, id_property)
+        if skip_invalid and parsed.errors:
+            salvage_into(parsed, features, rule, id_property)
         city = self.cities.lock(city_id, self.tenant_id)
         if city is None:
             raise CityNotFound(f"no city with id {city_id!r}")
@@ -148,7 +170,7 @@ class BuildingService:
             city.center_lon = float(min_lon + max_lon) / 2
             city.center_lat = float(min_lat + max_lat) / 2
             city.center_source = "first_upload"
-        footprints = self._localise(parsed, city)
+        footprints = self._localise(parsed, city, skip_invalid)
         if parsed.errors and not skip_invalid:
             raise InvalidFeatures(
                 f"{len(parsed.errors)} invalid feature(s); pass on_invalid=skip to store the "
@@ -158,7 +180,13 @@ class BuildingService:
         if parsed.errors and not parsed.ids:
             raise NoValidFeatures(errors=parsed.errors)
         version = city.building_version + 1
-        version_id = self.cities.add_version(city.id, version, len(parsed.ids), len(parsed.errors))
+        version_id = self.cities.add_version(
+            city.id,
+            version,
+            len(parsed.ids),
+            len(parsed.errors),
+            json.dumps([repair.model_dump(mode="json") for repair in parsed.repairs]),
+        )
         self.cities.insert_buildings(_rows(version_id, parsed, footprints))
         self.cities.prune_buildings(city.id, version - 1)
         city.building_version, city.building_count = version, len(parsed.ids)
@@ -169,25 +197,76 @@ class BuildingService:
             version=version,
             building_count=len(parsed.ids),
             skipped=parsed.errors,
+            repairs=parsed.repairs,
             center=city_out(city).center,
         )
 
-    def _localise(self, parsed: ParsedBuildings, city: City) -> np.ndarray:
+    def _localise(self, parsed: ParsedBuildings, city: City, skip_invalid: bool) -> np.ndarray:
         """Project the valid footprints to local metres; refuse those that are invalid there
-        (projection can fold a nearly degenerate outline) or too far from the centre."""
+        (projection can fold a nearly degenerate outline) or too far from the centre.
+
+        With `skip_invalid` a folded outline is repaired instead, and a building beyond
+        PLANNER_MAX_CITY_RADIUS_M is dropped only when it lies farther than that radius plus
+        the largest safety distance from the centre: coverage never reaches beyond the radius,
+        so no path can come within a safety distance of it. A nearer one is kept."""
         if not len(parsed.geometries):
             return np.empty(0, dtype=object)
         footprints = projection_of(city).geometries_to_local(parsed.geometries)
         bad, codes, messages = geometry_problems(footprints)
-        problems = dict(zip(np.flatnonzero(bad), zip(codes, messages, strict=True), strict=True))
-        radius_m = self.resources.settings.max_city_radius_m
+        problems: dict[int, tuple[str, str]] = dict(
+            zip(np.flatnonzero(bad).tolist(), zip(codes, messages, strict=True), strict=True)
+        )
+        if skip_invalid:
+            for position in np.flatnonzero(bad).tolist():
+                repaired = repair_outline(footprints[position])
+                if repaired is not None:
+                    footprints[position], bad[position] = repaired, False
+                    code, text = problems.pop(position)
+                    self._note(parsed, position, code, f"{text} (in local metres): repaired")
+        settings = self.resources.settings
+        radius_m = settings.max_city_radius_m
         far = ~bad & (np.max(np.abs(shapely.bounds(footprints)), axis=1) > radius_m)
-        for position in np.flatnonzero(far):
+        if skip_invalid:
+            reach_m = radius_m + max(settings.safety_distances_m)
+            near = shapely.distance(shapely.Point(0.0, 0.0), footprints) <= reach_m
+            for position in np.flatnonzero(far & near).tolist():
+                self._note(
+                    parsed,
+                    position,
+                    "outside_city",
+                    f"beyond {radius_m:g} m from the centre, but within {reach_m:g} m: kept as "
+                    "an obstacle",
+                    RepairAction.KEPT,
+                )
+            far &= ~near
+        for position in np.flatnonzero(far).tolist():
             problems[position] = ("outside_city", f"more than {radius_m:g} m from the centre")
         mask = bad | far
-        ordered = [problems[position] for position in np.flatnonzero(mask)]
+        ordered = [problems[position] for position in np.flatnonzero(mask).tolist()]
+        if skip_invalid:
+            for position, (code, text) in zip(np.flatnonzero(mask).tolist(), ordered, strict=True):
+                self._note(parsed, position, code, text, RepairAction.DROPPED)
         drop_invalid(parsed, mask, [code for code, _ in ordered], [text for _, text in ordered])
+        parsed.repairs.sort(key=lambda repair: repair.index)
         return np.asarray(footprints[~mask])
+
+    @staticmethod
+    def _note(
+        parsed: ParsedBuildings,
+        position: int,
+        reason: str,
+        message: str,
+        action: RepairAction = RepairAction.OUTLINE_REPAIRED,
+    ) -> None:
+        parsed.repairs.append(
+            FeatureRepair(
+                index=parsed.feature_indices[position],
+                id=parsed.ids[position],
+                reason=reason,
+                message=message,
+                action=action,
+            )
+        )
 
     def _warm(
         self, city: City, version: int, parsed: ParsedBuildings, footprints: np.ndarray
@@ -212,9 +291,15 @@ class BuildingService:
     ) -> CityModel:
         """A planning-ready model: the index with its envelopes for the default safety
         distance already built (other distances are built on first use)."""
+        settings = self.resources.settings
         index = ObstacleIndex(buildings)
-        index.layer(self.resources.settings.default_safety_distance_m)
-        return CityModel(city_id, version, projection, index)
+        index.layer(settings.default_safety_distance_m)
+        coverage = building_coverage(
+            [b.footprint for b in buildings], settings.coverage_margin_m, settings.max_city_radius_m
+        )
+        if coverage is not None:
+            shapely.prepare(coverage)
+        return CityModel(city_id, version, projection, index, coverage)
 
     # -- read --------------------------------------------------------------------------------
     def page(self, city_id: str, page: PageParams, safety_distance_m: float) -> BuildingCollection:
@@ -230,13 +315,24 @@ class BuildingService:
         rows = self.cities.buildings_page(version_id, after, page.limit + 1)
         if page.cursor is not None and not rows and version != city.building_version:
             raise InvalidCursor("the version this cursor belongs to has been pruned")
-        projection = projection_of(city)
-        features = [
-            _building_feature(row, projection, safety_distance_m) for row in rows[: page.limit]
-        ]
+        features = _building_features(rows[: page.limit], projection_of(city), safety_distance_m)
         next_cursor = f"{version}i{rows[page.limit - 1][0]}" if len(rows) > page.limit else None
         return BuildingCollection(
             city_id=city.id, version=version, next_cursor=next_cursor, features=features
+        )
+
+    def version(self, city_id: str, version: int) -> BuildingVersionOut:
+        city = CityService(self.session, self.resources, self.tenant_id).require(city_id)
+        record = self.cities.version(city.id, version)
+        if record is None:
+            raise VersionNotFound(f"city {city.id!r} has no building version {version}")
+        return BuildingVersionOut(
+            city_id=city.id,
+            version=record.version,
+            building_count=record.building_count,
+            skipped_count=record.skipped_count,
+            created_at=record.created_at,
+            repairs=[FeatureRepair.model_validate(r) for r in json.loads(record.repairs_json)],
         )
 
     # -- planning model ----------------------------------------------------------------------
@@ -316,11 +412,26 @@ def _parse_cursor(cursor: str) -> tuple[int, int]:
     return int(version), int(index)
 
 
-def _building_feature(row: Any, projection: LocalProjection, safety_distance_m: float) -> Feature:
-    _, building_id, height_m, source, geometry_wkb, footprint_wkb = row
-    footprint = shapely.from_wkb(footprint_wkb)
-    envelope = fit_envelope(Building(footprint, height_m, building_id), safety_distance_m)
-    lon, lat = projection.to_wgs84(np.array([envelope.center_x_m]), np.array([envelope.center_y_m]))
+def _building_features(
+    rows: Sequence[Any], projection: LocalProjection, safety_distance_m: float
+) -> list[Feature]:
+    """A page of buildings, each with every envelope the planner keeps clear of at
+    `safety_distance_m`: one, or several for a long or bent footprint it splits."""
+    buildings = [Building(shapely.from_wkb(row[5]), row[2], row[1]) for row in rows]
+    envelopes = building_envelopes(buildings, safety_distance_m)
+    return [
+        _building_feature(row, parts, projection)
+        for row, parts in zip(rows, envelopes, strict=True)
+    ]
+
+
+def _building_feature(
+    row: Any, envelopes: tuple[Envelope, ...], projection: LocalProjection
+) -> Feature:
+    _, building_id, height_m, source, geometry_wkb, _ = row
+    lon, lat = projection.to_wgs84(
+        np.array([e.center_x_m for e in envelopes]), np.array([e.center_y_m for e in envelopes])
+    )
     geometry = shapely.geometry.mapping(shapely.from_wkb(geometry_wkb))
     return Feature(
         id=building_id,
@@ -329,18 +440,21 @@ def _building_feature(row: Any, projection: LocalProjection, safety_distance_m: 
             "id": building_id,
             "height_m": height_m,
             "height_source": source,
-            "envelope": {
-                "center": [
-                    round(float(lon[0]), COORDINATE_DECIMALS),
-                    round(float(lat[0]), COORDINATE_DECIMALS),
-                ],
-                "center_x_m": envelope.center_x_m,
-                "center_y_m": envelope.center_y_m,
-                "semi_major_m": envelope.semi_major_m,
-                "semi_minor_m": envelope.semi_minor_m,
-                "angle_rad": envelope.angle_rad,
-                "roof_m": envelope.roof_m,
-                "safety_distance_m": envelope.safety_distance_m,
-            },
+            "envelopes": [
+                {
+                    "center": [
+                        round(float(lon[k]), COORDINATE_DECIMALS),
+                        round(float(lat[k]), COORDINATE_DECIMALS),
+                    ],
+                    "center_x_m": envelope.center_x_m,
+                    "center_y_m": envelope.center_y_m,
+                    "semi_major_m": envelope.semi_major_m,
+                    "semi_minor_m": envelope.semi_minor_m,
+                    "angle_rad": envelope.angle_rad,
+                    "roof_m": envelope.roof_m,
+                    "safety_distance_m": envelope.safety_distance_m,
+                }
+                for k, envelope in enumerate(envelopes)
+            ],
         },
     )

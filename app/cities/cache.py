@@ -21,17 +21,21 @@ from typing import TYPE_CHECKING
 from app.cities.projection import LocalProjection
 
 if TYPE_CHECKING:
+    from core.coverage import Coverage
     from core.obstacles import ObstacleIndex
 
 
 @dataclass(frozen=True)
 class CityModel:
-    """One city version as the planner sees it."""
+    """One city version as the planner sees it. `building_coverage` is the area its buildings
+    cover (their hull grown by PLANNER_COVERAGE_MARGIN_M; None without buildings), prepared
+    for repeated tests; an operator's coverage, when the city has one, replaces it."""
 
     city_id: str
     version: int
     projection: LocalProjection
     index: ObstacleIndex
+    building_coverage: Coverage | None = None
 
     @property
     def building_count(self) -> int:

@@ -22,6 +22,7 @@ import numpy as np
 import shapely
 from numpy.typing import NDArray
 
+from app.cities.schemas import FeatureRepair
 from app.errors import ErrorItem, InvalidGeoJson
 
 MAX_ID_LENGTH = 200
@@ -47,9 +48,13 @@ class ParsedBuildings:
     height_sources: list[str] = field(default_factory=list)
     geometries: NDArray[np.object_] = field(default_factory=lambda: np.empty(0, dtype=object))
     errors: list[ErrorItem] = field(default_factory=list)
+    repairs: list[FeatureRepair] = field(default_factory=list)
+    """With on_invalid=skip: every feature dropped or changed, and what was done."""
 
 
-class _Bad(Exception):
+class BadFeature(Exception):
+    """One problem of a feature: a stable reason code and a message."""
+
     def __init__(self, reason: str, message: str) -> None:
         super().__init__(message)
         self.reason = reason
@@ -77,25 +82,25 @@ def feature_id(feature: dict[str, Any], index: int, id_property: str | None) -> 
     if raw is None:
         return str(index)
     if isinstance(raw, bool) or not isinstance(raw, (str, int)):
-        raise _Bad("invalid_id", "id must be a string or an integer")
+        raise BadFeature("invalid_id", "id must be a string or an integer")
     text = str(raw)
     if not 0 < len(text) <= MAX_ID_LENGTH:
-        raise _Bad("invalid_id", f"id must have 1 to {MAX_ID_LENGTH} characters")
+        raise BadFeature("invalid_id", f"id must have 1 to {MAX_ID_LENGTH} characters")
     return text
 
 
 def positive_number(value: Any, what: str) -> float:
     if isinstance(value, bool):
-        raise _Bad("invalid_height", f"{what} must be a number, got a boolean")
+        raise BadFeature("invalid_height", f"{what} must be a number, got a boolean")
     if isinstance(value, str):
         try:
             value = float(value.strip())
         except ValueError as exc:
-            raise _Bad("invalid_height", f"{what} {value!r} is not a number") from exc
+            raise BadFeature("invalid_height", f"{what} {value!r} is not a number") from exc
     if not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise _Bad("invalid_height", f"{what} must be a finite number")
+        raise BadFeature("invalid_height", f"{what} must be a finite number")
     if value <= 0:
-        raise _Bad("invalid_height", f"{what} must be > 0, got {value}")
+        raise BadFeature("invalid_height", f"{what} must be > 0, got {value}")
     return float(value)
 
 
@@ -107,63 +112,64 @@ def building_height(properties: dict[str, Any], rule: HeightRule) -> tuple[float
     elif properties.get(rule.levels_property) is not None:
         levels = positive_number(properties[rule.levels_property], rule.levels_property)
         if levels > MAX_LEVELS:
-            raise _Bad("absurd_height", f"{levels:g} levels is more than {MAX_LEVELS}")
+            raise BadFeature("absurd_height", f"{levels:g} levels is more than {MAX_LEVELS}")
         height, source = levels * rule.storey_height_m, "levels"
     elif rule.default_height_m is not None:
         height, source = rule.default_height_m, "default"
     else:
-        raise _Bad(
+        raise BadFeature(
             "missing_height",
             f"no `{rule.height_property}` or `{rule.levels_property}`; pass default_height_m",
         )
     if height > rule.max_height_m:
-        raise _Bad("absurd_height", f"height {height:g} m exceeds {rule.max_height_m:g} m")
+        raise BadFeature("absurd_height", f"height {height:g} m exceeds {rule.max_height_m:g} m")
     return height, source
 
 
-def _ring(raw: Any) -> NDArray[np.float64]:
+def ring_positions(raw: Any) -> NDArray[np.float64]:
+    """A ring's positions as an (N, 2) array of lon/lat, or `BadFeature` saying what is wrong."""
     if not isinstance(raw, list):
-        raise _Bad("invalid_coordinates", "a ring must be an array of positions")
+        raise BadFeature("invalid_coordinates", "a ring must be an array of positions")
     try:
         array = np.asarray(raw)
     except ValueError as exc:
-        raise _Bad("invalid_coordinates", "positions must all have the same length") from exc
+        raise BadFeature("invalid_coordinates", "positions must all have the same length") from exc
     if array.ndim != 2 or array.shape[1] not in (2, 3) or array.dtype.kind not in "iuf":
-        raise _Bad("invalid_coordinates", "a position is 2 or 3 numbers")
+        raise BadFeature("invalid_coordinates", "a position is 2 or 3 numbers")
     ring = array[:, :2].astype(np.float64)
     if not np.isfinite(ring).all():
-        raise _Bad("invalid_coordinates", "coordinates must be finite")
+        raise BadFeature("invalid_coordinates", "coordinates must be finite")
     lon, lat = ring[:, 0], ring[:, 1]
     if (np.abs(lon) > 180).any() or (np.abs(lat) > 90).any():
-        raise _Bad(
+        raise BadFeature(
             "coordinates_out_of_range", "longitude must be in [-180, 180], latitude in [-90, 90]"
         )
     if len(ring) < 4:
-        raise _Bad("too_few_positions", "a ring needs at least 4 positions")
+        raise BadFeature("too_few_positions", "a ring needs at least 4 positions")
     if not np.array_equal(ring[0], ring[-1]):
-        raise _Bad("unclosed_ring", "a ring's first and last positions must be equal")
+        raise BadFeature("unclosed_ring", "a ring's first and last positions must be equal")
     return ring
 
 
 def polygon_rings(geometry: Any) -> tuple[bool, list[list[NDArray[np.float64]]]]:
     """(is_multi, rings of each polygon) of a Polygon or MultiPolygon geometry object."""
     if not isinstance(geometry, dict):
-        raise _Bad("missing_geometry", "feature has no geometry")
+        raise BadFeature("missing_geometry", "feature has no geometry")
     kind, coordinates = geometry.get("type"), geometry.get("coordinates")
     if kind not in ("Polygon", "MultiPolygon"):
-        raise _Bad(
+        raise BadFeature(
             "unsupported_geometry_type", f"geometry must be a Polygon or MultiPolygon, got {kind!r}"
         )
     if not isinstance(coordinates, list):
-        raise _Bad("invalid_coordinates", "`coordinates` must be an array")
+        raise BadFeature("invalid_coordinates", "`coordinates` must be an array")
     polygons = coordinates if kind == "MultiPolygon" else [coordinates]
     if not polygons:
-        raise _Bad("empty_geometry", "geometry has no polygon")
+        raise BadFeature("empty_geometry", "geometry has no polygon")
     parts = []
     for polygon in polygons:
         if not isinstance(polygon, list) or not polygon:
-            raise _Bad("empty_geometry", "a polygon needs at least an outer ring")
-        parts.append([_ring(ring) for ring in polygon])
+            raise BadFeature("empty_geometry", "a polygon needs at least an outer ring")
+        parts.append([ring_positions(ring) for ring in polygon])
     return kind == "MultiPolygon", parts
 
 
@@ -218,18 +224,20 @@ def parse_buildings(
         building_id: str | None = None
         try:
             if not isinstance(feature, dict) or feature.get("type") != "Feature":
-                raise _Bad("not_a_feature", "each element of `features` must be a Feature")
+                raise BadFeature("not_a_feature", "each element of `features` must be a Feature")
             properties = feature.get("properties")
             if properties is None:
                 properties = {}
             if not isinstance(properties, dict):
-                raise _Bad("invalid_properties", "`properties` must be an object or null")
+                raise BadFeature("invalid_properties", "`properties` must be an object or null")
             building_id = feature_id(feature, index, id_property)
             if building_id in seen_ids:
-                raise _Bad("duplicate_id", f"id {building_id!r} is used by an earlier feature")
+                raise BadFeature(
+                    "duplicate_id", f"id {building_id!r} is used by an earlier feature"
+                )
             height, source = building_height(properties, rule)
             is_multi, parts = polygon_rings(feature.get("geometry"))
-        except _Bad as bad:
+        except BadFeature as bad:
             parsed.errors.append(
                 ErrorItem(index=index, id=building_id, reason=bad.reason, message=bad.message)
             )

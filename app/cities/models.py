@@ -13,6 +13,7 @@ from sqlalchemy import (
     Integer,
     LargeBinary,
     String,
+    Text,
     UniqueConstraint,
 )
 from sqlalchemy.orm import Mapped, mapped_column
@@ -34,6 +35,9 @@ class City(CreatedAtMixin, Base):
     building_version: Mapped[int] = mapped_column(Integer, default=0)
     building_count: Mapped[int] = mapped_column(Integer, default=0)
     updated_at: Mapped[datetime] = mapped_column(UTCDateTime(), default=utcnow)
+    coverage_wkb: Mapped[bytes | None] = mapped_column(LargeBinary)
+    """The operator's coverage (PUT /coverage) in the city's local metres, clipped to
+    PLANNER_MAX_CITY_RADIUS_M; None: the default, derived from the buildings."""
 
 
 class BuildingVersion(CreatedAtMixin, Base):
@@ -49,6 +53,8 @@ class BuildingVersion(CreatedAtMixin, Base):
     version: Mapped[int] = mapped_column(Integer)
     building_count: Mapped[int] = mapped_column(Integer)
     skipped_count: Mapped[int] = mapped_column(Integer, default=0)
+    repairs_json: Mapped[str] = mapped_column(Text, default="[]", server_default="[]")
+    """Every feature dropped or changed by on_invalid=skip (a JSON list of FeatureRepair)."""
 
 
 class BuildingRecord(Base):

@@ -54,9 +54,15 @@ class CityRepository:
         )
         return bool(getattr(result, "rowcount", 0))
 
-    def add_version(self, city_id: str, version: int, count: int, skipped: int) -> int:
+    def add_version(
+        self, city_id: str, version: int, count: int, skipped: int, repairs_json: str = "[]"
+    ) -> int:
         record = BuildingVersion(
-            city_id=city_id, version=version, building_count=count, skipped_count=skipped
+            city_id=city_id,
+            version=version,
+            building_count=count,
+            skipped_count=skipped,
+            repairs_json=repairs_json,
         )
         self.session.add(record)
         self.session.flush()
@@ -81,6 +87,13 @@ class CityRepository:
                 BuildingVersion.city_id == city_id, BuildingVersion.version == version
             )
         )
+
+    def version(self, city_id: str, version: int) -> BuildingVersion | None:
+        return self.session.scalars(
+            select(BuildingVersion).where(
+                BuildingVersion.city_id == city_id, BuildingVersion.version == version
+            )
+        ).first()
 
     def version_count(self, version_id: int) -> int | None:
         """How many buildings the version was written with."""

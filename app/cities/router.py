@@ -9,14 +9,18 @@ from fastapi.concurrency import run_in_threadpool
 
 from app.auth.deps import OperatorPrincipal, ReaderPrincipal
 from app.cities.buildings import BuildingService
+from app.cities.coverage import CoverageService
 from app.cities.geojson_import import HeightRule
 from app.cities.schemas import (
+    COVERAGE_BODY_SCHEMA,
     UPLOAD_BODY_SCHEMA,
     BuildingCollection,
     BuildingUploadResult,
+    BuildingVersionOut,
     CityCreate,
     CityOut,
     CityPage,
+    CoverageOut,
 )
 from app.cities.service import CityService
 from app.common.etag import parse_if_match, version_etag
@@ -60,7 +64,21 @@ def building_writer(
     return BuildingService(session, resources, principal.tenant_id)
 
 
+def coverage_reader(
+    session: SessionDep, resources: ResourcesDep, principal: ReaderPrincipal
+) -> CoverageService:
+    return CoverageService(session, resources, principal.tenant_id)
+
+
+def coverage_writer(
+    session: SessionDep, resources: ResourcesDep, principal: OperatorPrincipal
+) -> CoverageService:
+    return CoverageService(session, resources, principal.tenant_id)
+
+
 Cities = Annotated[CityService, Depends(city_reader)]
+Coverages = Annotated[CoverageService, Depends(coverage_reader)]
+CoverageUploads = Annotated[CoverageService, Depends(coverage_writer)]
 CityAdmin = Annotated[CityService, Depends(city_writer)]
 Buildings = Annotated[BuildingService, Depends(building_reader)]
 BuildingUploads = Annotated[BuildingService, Depends(building_writer)]
@@ -165,12 +183,24 @@ async def upload_buildings(
             "stores nothing. `skip`: store the valid ones and list the rest.",
         ),
     ] = "reject",
+    allow_empty: Annotated[
+        bool,
+        Query(
+            description="Store an empty FeatureCollection (a city without buildings). Without "
+            "it an empty upload is 422 `empty_upload`: an empty city has no coverage and "
+            "refuses every path and plan (`no_buildings`).",
+        ),
+    ] = False,
 ) -> BuildingUploadResult:
     """Replace the city's buildings with a new version, atomically. Overlapping outlines and
-    building parts are accepted as they are. Limits: PLANNER_MAX_UPLOAD_BYTES (64 MiB; 413
-    `payload_too_large`), PLANNER_MAX_BUILDINGS_PER_CITY features (50,000; 422
-    `too_many_buildings`), PLANNER_MAX_VERTICES_PER_BUILDING positions per feature (5,000; 422
-    `too_many_vertices`)."""
+    building parts are accepted as they are. With `on_invalid=skip` nothing with an area is
+    left out: invalid outlines are repaired (shapely make_valid), unclosed rings closed, a
+    building without a usable height gets `default_height_m` or else reaches the ceiling
+    (stored as 10000 m, `height_source` `ceiling`), bad or duplicate ids are replaced; only
+    features without an area are dropped, and `repairs` lists every change. Limits:
+    PLANNER_MAX_UPLOAD_BYTES (64 MiB; 413 `payload_too_large`), PLANNER_MAX_BUILDINGS_PER_CITY
+    features (50,000; 422 `too_many_buildings`), PLANNER_MAX_VERTICES_PER_BUILDING positions per
+    feature (5,000; 422 `too_many_vertices`)."""
     body = await request.body()
     settings = resources.settings
     rule = HeightRule(
@@ -183,7 +213,13 @@ async def upload_buildings(
     tags = parse_if_match(if_match)
     result = await run_in_threadpool(
         lambda: buildings.upload(
-            city_id, decode_json(body), rule, id_property, on_invalid == "skip", tags
+            city_id,
+            decode_json(body),
+            rule,
+            id_property,
+            on_invalid == "skip",
+            tags,
+            allow_empty,
         )
     )
     response.headers["ETag"] = version_etag(result.version)
@@ -214,7 +250,67 @@ def get_buildings(
     ] = 5.0,
 ) -> BuildingCollection:
     """The current buildings as a FeatureCollection (WGS84; heights in metres above ground),
-    each with the envelope the planner fits around it."""
+    each with `envelopes`: every elliptic cylinder the planner keeps clear of at
+    `safety_distance_m` (a long or bent footprint is split into several)."""
     collection = buildings.page(city_id, page, safety_distance_m)
     response.headers["ETag"] = version_etag(collection.version)
     return collection
+
+
+@router.get("/{city_id}/buildings/versions/{version}", responses=problem_responses(404))
+def get_building_version(
+    city_id: CityId,
+    version: Annotated[int, Path(ge=1, le=2**31 - 1, description="A building version.")],
+    buildings: Buildings,
+) -> BuildingVersionOut:
+    """One building upload, kept after its buildings are replaced: counts and `repairs`, every
+    feature on_invalid=skip dropped or changed and what was done."""
+    return buildings.version(city_id, version)
+
+
+@router.get(
+    "/{city_id}/coverage",
+    response_class=GeoJSONResponse,
+    responses=problem_responses(404, 409, 503),
+)
+def get_coverage(city_id: CityId, coverage: Coverages) -> CoverageOut:
+    """The city's coverage as a GeoJSON Feature: the operator's (`source` `uploaded`), else the
+    area its buildings cover (`buildings`: their convex hull grown by
+    PLANNER_COVERAGE_MARGIN_M), else none (`geometry` null: nothing can be planned). Starts,
+    goals, depots, deliveries and stations outside it are refused (422 `outside_coverage`), and
+    so is a path that leaves it."""
+    return coverage.get(city_id)
+
+
+@router.put(
+    "/{city_id}/coverage",
+    response_class=GeoJSONResponse,
+    responses=problem_responses(400, 404, 409, 422),
+    openapi_extra={
+        "requestBody": {
+            "required": True,
+            "content": {
+                "application/geo+json": {"schema": COVERAGE_BODY_SCHEMA},
+                "application/json": {"schema": COVERAGE_BODY_SCHEMA},
+            },
+        }
+    },
+)
+async def put_coverage(city_id: CityId, request: Request, coverage: CoverageUploads) -> CoverageOut:
+    """Replace the city's coverage with a polygon of the operator's (a Polygon or MultiPolygon,
+    bare or in a Feature; valid, within PLANNER_MAX_CITY_RADIUS_M of the centre, else 422
+    `invalid_coverage` / `outside_city` and nothing stored). It applies to every building
+    version until DELETE. Stations it leaves outside are not used by plans (each plan lists
+    them in `excluded_stations`)."""
+    body = await request.body()
+    return await run_in_threadpool(lambda: coverage.put(city_id, decode_json(body)))
+
+
+@router.delete(
+    "/{city_id}/coverage",
+    status_code=status.HTTP_204_NO_CONTENT,
+    responses=problem_responses(404),
+)
+def delete_coverage(city_id: CityId, coverage: CoverageUploads) -> None:
+    """Go back to the default coverage: the area the city's buildings cover."""
+    coverage.delete(city_id)

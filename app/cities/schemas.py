@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 from datetime import datetime
+from enum import StrEnum
 from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
-from app.common.geojson import ALTITUDE_REFERENCE, Feature, GroundPosition
+from app.common.geojson import ALTITUDE_REFERENCE, Feature, Geometry, GroundPosition
 from app.common.pagination import PageMeta
 from app.errors import ErrorItem
 
@@ -39,15 +40,72 @@ class CityPage(PageMeta):
     items: list[CityOut]
 
 
+class RepairAction(StrEnum):
+    """What on_invalid=skip did with a feature it could not store as uploaded."""
+
+    DROPPED = "dropped"
+    """Not stored: it has no area the service could read (no polygon, unreadable coordinates,
+    nothing left after repair), or it lies nowhere near the city's area."""
+    OUTLINE_REPAIRED = "outline_repaired"
+    """An invalid outline made valid (shapely.make_valid; polygonal parts kept) or a ring that
+    could not be read left out (a hole: the courtyard is then taken as built)."""
+    RING_CLOSED = "ring_closed"
+    """A ring whose last position was not its first was closed."""
+    DEFAULT_HEIGHT = "default_height"
+    """No usable height: given the operator's default_height_m."""
+    CEILING_HEIGHT = "ceiling_height"
+    """No usable height and no default_height_m (or an absurd one): taken as reaching the
+    ceiling, stored as height_m = 10000 (the highest max_altitude_m a request may ask for), so
+    it is flown around, never over."""
+    ID_REPLACED = "id_replaced"
+    """An unusable or duplicate id replaced by `feature-<index>` (the stored id is `id`)."""
+    PROPERTIES_IGNORED = "properties_ignored"
+    """`properties` was not an object; the feature was read without it."""
+    KEPT = "kept"
+    """Beyond PLANNER_MAX_CITY_RADIUS_M but near enough to matter: kept as an obstacle (points
+    there are still refused)."""
+
+
+class FeatureRepair(BaseModel):
+    """One thing on_invalid=skip did with one feature."""
+
+    index: int = Field(description="Position of the feature in the upload, from 0.")
+    id: str | None = Field(
+        description="The id the building is stored under (None when dropped without one)."
+    )
+    reason: str = Field(description="What was wrong: the code strict mode would report.")
+    message: str = Field(description="Human-readable explanation.")
+    action: RepairAction
+
+
 class BuildingUploadResult(BaseModel):
     city_id: str
     version: int = Field(description="The new building version (also the plans' city_version).")
     building_count: int
     skipped: list[ErrorItem] = Field(
-        description="Features not stored (only with on_invalid=skip), with the reason for each."
+        description="Features not stored (only with on_invalid=skip), with the reason for each: "
+        "the features of `repairs` whose action is `dropped`."
+    )
+    repairs: list[FeatureRepair] = Field(
+        default_factory=list,
+        description="With on_invalid=skip: every feature dropped or changed, what was wrong "
+        "and what was done (also kept on the version: GET .../buildings/versions/{version}).",
     )
     center: list[float] | None = Field(
         description=CENTER_DESCRIPTION + " None until a building is uploaded."
+    )
+
+
+class BuildingVersionOut(BaseModel):
+    """One building upload, kept as history after its buildings are pruned."""
+
+    city_id: str
+    version: int
+    building_count: int
+    skipped_count: int = Field(description="Features dropped (on_invalid=skip).")
+    created_at: datetime
+    repairs: list[FeatureRepair] = Field(
+        description="Every feature on_invalid=skip dropped or changed, and what was done."
     )
 
 
@@ -95,5 +153,60 @@ UPLOAD_BODY_SCHEMA: dict[str, Any] = {
                 },
             },
         },
+    },
+}
+
+
+class CoverageSource(StrEnum):
+    """Where a city's coverage comes from."""
+
+    UPLOADED = "uploaded"
+    """PUT /v1/cities/{id}/coverage by an operator."""
+    BUILDINGS = "buildings"
+    """The default: the convex hull of the current version's buildings grown by
+    PLANNER_COVERAGE_MARGIN_M (clipped to PLANNER_MAX_CITY_RADIUS_M)."""
+    NONE = "none"
+    """No buildings and no uploaded coverage: every path and plan is refused (no_buildings)."""
+
+
+class CoverageProperties(BaseModel):
+    city_id: str
+    source: CoverageSource
+    building_version: int = Field(description="The building version the coverage applies to.")
+    margin_m: float | None = Field(
+        description="PLANNER_COVERAGE_MARGIN_M, when the coverage is derived from the buildings."
+    )
+    area_m2: float | None = Field(description="Area of the coverage (local metres).")
+
+
+class CoverageOut(BaseModel):
+    """A city's coverage as a GeoJSON Feature (WGS84): the area outside which no position is
+    accepted and no path may fly. `geometry` is null when there is none."""
+
+    type: Literal["Feature"] = "Feature"
+    geometry: Geometry | None
+    properties: CoverageProperties
+
+
+COVERAGE_BODY_SCHEMA: dict[str, Any] = {
+    "description": (
+        "A GeoJSON (RFC 7946) Polygon or MultiPolygon in WGS84 lon/lat, as a geometry or as a "
+        "Feature holding one. Holes are areas outside the coverage. It must be valid and lie "
+        "within PLANNER_MAX_CITY_RADIUS_M of the city centre."
+    ),
+    "type": "object",
+    "required": ["type"],
+    "properties": {
+        "type": {"enum": ["Feature", "Polygon", "MultiPolygon"]},
+        "coordinates": {"type": "array"},
+        "geometry": {
+            "type": "object",
+            "required": ["type", "coordinates"],
+            "properties": {
+                "type": {"enum": ["Polygon", "MultiPolygon"]},
+                "coordinates": {"type": "array"},
+            },
+        },
+        "properties": {"type": ["object", "null"]},
     },
 }

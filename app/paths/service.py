@@ -10,6 +10,7 @@ from sqlalchemy.orm import Session
 from app.common.geojson import ALTITUDE_REFERENCE
 from app.errors import (
     ErrorItem,
+    OutsideCoverage,
     PlanningFailed,
     PlanningTimeout,
     UnprocessableError,
@@ -19,7 +20,10 @@ from app.paths.schemas import PathRequest, leg_params
 from app.planning import (
     FAILURE_CODES,
     check_payload,
+    check_points_covered,
     check_safety_distance,
+    coverage_item,
+    leg_exit_item,
     load_context,
     local_point,
     planning_slot,
@@ -56,6 +60,10 @@ class PathService:
         model = context.model
         start = local_point(model, request.start, settings.max_city_radius_m, "start")
         goal = local_point(model, request.goal, settings.max_city_radius_m, "goal")
+        check_points_covered(
+            context.coverage,
+            [(coverage_item("start"), *start[:2]), (coverage_item("goal"), *goal[:2])],
+        )
         with planning_slot(self.resources):
             # The budget starts with the slot, once the version's index is ready: waiting for
             # either has its own bound (503 planner_busy / city_index_building).
@@ -82,6 +90,12 @@ class PathService:
                 code,
                 result.message,
                 [ErrorItem(id=result.building_id, reason=code, message=result.message)],
+            )
+        leaving = leg_exit_item(context.coverage, result.samples, model.projection, "path")
+        if leaving is not None:
+            raise OutsideCoverage(
+                "the path leaves the area the city's data covers; see GET /v1/cities/{id}/coverage",
+                [leaving],
             )
         return {
             "type": "Feature",

@@ -26,3 +26,5 @@ class PlanRecord(CreatedAtMixin, Base):
     summary_json: Mapped[str] = mapped_column(Text)
     unserved_json: Mapped[str] = mapped_column(Text)
     route_json: Mapped[str] = mapped_column(Text)
+    excluded_stations_json: Mapped[str] = mapped_column(Text, default="[]", server_default="[]")
+    """Charging stations the plan did not use, and why (JSON list)."""

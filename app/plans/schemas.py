@@ -66,6 +66,17 @@ class UnservedDelivery(BaseModel):
     message: str
 
 
+class ExcludedStation(BaseModel):
+    """A charging station the plan did not use."""
+
+    id: str
+    reason: str = Field(
+        description="outside_city, outside_coverage, or in_safety_zone (closer to a building "
+        "than the plan's safety_distance_m)."
+    )
+    message: str
+
+
 class RouteCollection(BaseModel):
     """A LineString per leg (properties: kind "leg", trip, leg, from_id, to_id, length_m,
     energy_wh, duration_s, payload_kg) and a Point per stop (properties: kind depot, customer
@@ -88,4 +99,10 @@ class PlanOut(BaseModel):
     created_at: datetime
     summary: PlanSummary
     unserved: list[UnservedDelivery]
+    excluded_stations: list[ExcludedStation] = Field(
+        default_factory=list,
+        description="The city's charging stations this plan left out, and why: a station "
+        "inside a building's safety zone at the plan's safety distance, or outside the "
+        "coverage of the day, is never used.",
+    )
     route: RouteCollection

@@ -10,12 +10,14 @@ from typing import Any
 
 from sqlalchemy.orm import Session
 
+from app.charging_stations.checks import StationPoint, station_problems
 from app.charging_stations.repository import StationRepository
 from app.cities.service import CityService
 from app.errors import (
     DepotInSafetyZone,
     DuplicateDeliveryId,
     ErrorItem,
+    OutsideCoverage,
     PlanningTimeout,
     PlanNotFound,
     ProblemError,
@@ -26,7 +28,10 @@ from app.idempotency.service import IdempotencyStore, Stored, fingerprint, purge
 from app.paths.schemas import leg_params
 from app.planning import (
     PlanningContext,
+    check_points_covered,
     check_safety_distance,
+    coverage_item,
+    leg_exit_item,
     load_context,
     local_point,
     planning_slot,
@@ -40,7 +45,13 @@ from app.resources import Resources
 from core.leg_planner import VERIFY_SLACK_M
 from core.model import PlanningParams, PlanningTimeoutError
 from core.routing import plan_deliveries
-from core.routing.types import ChargingStation, Customer, DeliveryJob, RoutingOptions
+from core.routing.types import (
+    ChargingStation,
+    Customer,
+    DeliveryJob,
+    DeliveryPlan,
+    RoutingOptions,
+)
 
 
 @dataclass(frozen=True)
@@ -115,9 +126,9 @@ class PlanService:
             if request.options.use_charging_stations
             else []
         )
-        station_positions = [(s.station_id, [s.lon, s.lat]) for s in stations]
+        station_points = [StationPoint(None, s.station_id, s.lon, s.lat) for s in stations]
         context = load_context(self.session, self.resources, request, self.tenant_id)
-        job = self._job(request, context, station_positions)
+        job, excluded = self._job(request, context, station_points)
         with planning_slot(self.resources):
             # The budget starts with the slot, once the version's index is ready: waiting for
             # either has its own bound (503 planner_busy / city_index_building).
@@ -144,6 +155,7 @@ class PlanService:
                 self.resources.metrics.planning_duration.labels("plan").observe(
                     time.perf_counter() - began
                 )
+        _check_legs_covered(plan, context)
         count = len(request.deliveries)
         record = PlanRecord(
             tenant_id=self.tenant_id,
@@ -155,6 +167,9 @@ class PlanService:
             summary_json=json.dumps(render.summary(plan, count)),
             unserved_json=json.dumps(render.unserved(plan)),
             route_json=json.dumps(render.route(plan, context.model.projection)),
+            excluded_stations_json=json.dumps(
+                [{"id": e.id, "reason": e.reason, "message": e.message} for e in excluded]
+            ),
         )
         self.plans.add(record)
         if claim is not None:
@@ -167,8 +182,11 @@ class PlanService:
         self,
         request: PlanRequest,
         context: PlanningContext,
-        stations: list[tuple[str, list[float]]],
-    ) -> DeliveryJob:
+        stations: list[StationPoint],
+    ) -> tuple[DeliveryJob, list[ErrorItem]]:
+        """The core's job in local metres, and the stations left out of it (see
+        `app.charging_stations.checks`). The depot and every delivery must lie in the
+        coverage (422 `outside_coverage` listing each one outside)."""
         model, radius = context.model, self.resources.settings.max_city_radius_m
         depot_x, depot_y, _ = local_point(model, request.depot, radius, "depot")
         safety_m = request.options.safety_distance_m
@@ -190,11 +208,23 @@ class PlanService:
         for index, delivery in enumerate(request.deliveries):
             x, y, _ = local_point(model, delivery.location, radius, f"deliveries[{index}]")
             customers.append(Customer(delivery.id, x, y, delivery.payload_kg))
+        check_points_covered(
+            context.coverage,
+            [(coverage_item("depot"), depot_x, depot_y)]
+            + [
+                (coverage_item(f"deliveries[{index}].location", index, c.id), c.x_m, c.y_m)
+                for index, c in enumerate(customers)
+            ],
+        )
+        excluded = station_problems(model, context.coverage, stations, safety_m, radius)
+        unusable = {item.id for item in excluded}
         charging = []
-        for station_id, position in stations:
-            x, y, _ = local_point(model, position, radius, f"station {station_id}")
-            charging.append(ChargingStation(station_id, x, y))
-        return DeliveryJob(depot_x, depot_y, tuple(customers), tuple(charging))
+        for station in stations:
+            if station.id not in unusable:
+                x, y = model.projection.point_to_local(station.lon, station.lat)
+                charging.append(ChargingStation(station.id, x, y))
+        job = DeliveryJob(depot_x, depot_y, tuple(customers), tuple(charging))
+        return job, excluded
 
     def _record(self, plan_id: str) -> PlanRecord:
         record = self.plans.get(plan_id, self.tenant_id)
@@ -228,6 +258,30 @@ def _check_unique_ids(request: PlanRequest) -> None:
         raise DuplicateDeliveryId(errors=duplicates)
 
 
+def _check_legs_covered(plan: DeliveryPlan, context: PlanningContext) -> None:
+    """422 `outside_coverage` when a planned leg leaves the coverage, naming every such leg:
+    the planner does not yet keep legs inside it, so such a plan is refused, never answered."""
+    leaving = []
+    for trip_index, trip in enumerate(plan.trips):
+        for leg_index, leg in enumerate(trip.legs):
+            origin, target = trip.stops[leg_index], trip.stops[leg_index + 1]
+            item = leg_exit_item(
+                context.coverage,
+                leg.samples,
+                context.model.projection,
+                f"trips[{trip_index}].legs[{leg_index}]",
+                f"the leg from {origin.id!r} to {target.id!r}",
+            )
+            if item is not None:
+                leaving.append(item)
+    if leaving:
+        raise OutsideCoverage(
+            f"{len(leaving)} leg(s) of the plan leave the area the city's data covers; see "
+            "GET /v1/cities/{id}/coverage",
+            leaving,
+        )
+
+
 def _document(record: PlanRecord) -> dict[str, Any]:
     return {
         "id": record.id,
@@ -238,5 +292,6 @@ def _document(record: PlanRecord) -> dict[str, Any]:
         "created_at": record.created_at.isoformat(),
         "summary": json.loads(record.summary_json),
         "unserved": json.loads(record.unserved_json),
+        "excluded_stations": json.loads(record.excluded_stations_json),
         "route": json.loads(record.route_json),
     }

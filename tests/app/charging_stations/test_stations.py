@@ -7,7 +7,7 @@ from typing import Any
 import pytest
 from fastapi.testclient import TestClient
 
-from tests.app.helpers import assert_problem, collection, lonlat, new_city
+from tests.app.helpers import assert_problem, city_with_buildings, collection, lonlat, new_city
 
 
 def _station(station_id: Any, coordinates: Any, **properties: Any) -> dict[str, Any]:
@@ -20,12 +20,12 @@ def _station(station_id: Any, coordinates: Any, **properties: Any) -> dict[str, 
 
 
 def test_replace_and_list(client: TestClient) -> None:
-    city_id = new_city(client)
+    city_id = city_with_buildings(client)
     url = f"/v1/cities/{city_id}/charging-stations"
     document = collection(
-        _station("s1", lonlat(0, 0), name="One"),
-        _station("s2", lonlat(100, 0)),
-        _station(7, lonlat(0, 100)),
+        _station("s1", lonlat(50, 50), name="One"),
+        _station("s2", lonlat(50, -50)),
+        _station(7, lonlat(-50, 50)),
     )
     assert client.put(url, json=document).json()["station_count"] == 3
     page = client.get(url, params={"limit": 2})
@@ -36,7 +36,7 @@ def test_replace_and_list(client: TestClient) -> None:
     assert body["features"][0]["properties"]["name"] == "One"
     rest = client.get(url, params={"cursor": body["next_cursor"]}).json()
     assert [f["id"] for f in rest["features"]] == ["7"]
-    client.put(url, json=collection(_station("s9", lonlat(5, 5))))
+    client.put(url, json=collection(_station("s9", lonlat(-50, -50))))
     assert [f["id"] for f in client.get(url).json()["features"]] == ["s9"]
 
 
@@ -65,11 +65,11 @@ def test_replace_and_list(client: TestClient) -> None:
 def test_bad_station_stores_nothing(
     client: TestClient, reason: str, feature: dict[str, Any]
 ) -> None:
-    city_id = new_city(client)
+    city_id = city_with_buildings(client)
     url = f"/v1/cities/{city_id}/charging-stations"
-    client.put(url, json=collection(_station("s0", lonlat(0, 0))))
+    client.put(url, json=collection(_station("s0", lonlat(50, 50))))
     body = assert_problem(
-        client.put(url, json=collection(_station("s1", lonlat(1, 1)), feature)),
+        client.put(url, json=collection(_station("s1", lonlat(51, 51)), feature)),
         422,
         "invalid_features",
     )

@@ -44,7 +44,7 @@ def test_upload_and_read_back_with_envelopes(client: TestClient) -> None:
     feature = body["features"][0]
     assert feature["id"] == "b00"
     assert feature["geometry"]["type"] == "Polygon"
-    envelope = feature["properties"]["envelope"]
+    (envelope,) = feature["properties"]["envelopes"]
     assert envelope["semi_major_m"] >= envelope["semi_minor_m"] >= 15.0 + 5.0 - 1e-6
     assert envelope["roof_m"] == pytest.approx(30.0)
     rest = client.get(
@@ -62,9 +62,12 @@ def test_each_upload_is_a_new_version_replacing_the_set(client: TestClient) -> N
     assert ids == ["b00", "b01", "b10", "b11"]
 
 
-def test_empty_collection_clears_the_set(client: TestClient) -> None:
+def test_empty_collection_clears_the_set_only_when_allowed(client: TestClient) -> None:
     city_id = city_with_buildings(client)
-    assert _put(client, city_id, collection()).json()["building_count"] == 0
+    assert_problem(_put(client, city_id, collection()), 422, "empty_upload")
+    _versions_unchanged(client, city_id, 1, 9)
+    response = _put(client, city_id, collection(), allow_empty="true")
+    assert response.json()["building_count"] == 0
     _versions_unchanged(client, city_id, 2, 0)
 
 
@@ -250,22 +253,33 @@ def test_every_bad_feature_is_listed(client: TestClient) -> None:
     assert [(e["index"], e["id"]) for e in body["errors"]] == [(1, "f1"), (3, "f3")]
 
 
-def test_skip_stores_the_valid_ones_and_lists_the_rest(client: TestClient) -> None:
+def test_skip_stores_what_has_an_area_and_lists_the_rest(client: TestClient) -> None:
     city_id = new_city(client)
     features = [building(i * 100, 0, feature_id=f"f{i}") for i in range(4)]
     features[2]["properties"]["height"] = None
+    features[3]["geometry"] = {
+        "type": "Point",
+        "coordinates": features[3]["geometry"]["coordinates"][0][0],
+    }
     response = _put(client, city_id, collection(*features), on_invalid="skip")
     assert response.status_code == 200
     result = response.json()
     assert result["building_count"] == 3
     assert [(e["index"], e["id"], e["reason"]) for e in result["skipped"]] == [
-        (2, "f2", "missing_height")
+        (3, "f3", "unsupported_geometry_type")
+    ]
+    assert [(r["index"], r["id"], r["reason"], r["action"]) for r in result["repairs"]] == [
+        (2, "f2", "missing_height", "ceiling_height"),
+        (3, "f3", "unsupported_geometry_type", "dropped"),
     ]
 
 
 def test_skip_with_nothing_valid_stores_nothing(client: TestClient) -> None:
     city_id = new_city(client)
-    response = _put(client, city_id, collection(building(0, 0, height=-1)), on_invalid="skip")
+    point = {"type": "Point", "coordinates": [24.9, 60.1]}
+    response = _put(
+        client, city_id, collection(building(0, 0) | {"geometry": point}), on_invalid="skip"
+    )
     assert_problem(response, 422, "no_valid_features")
     _versions_unchanged(client, city_id, 0, 0)
 

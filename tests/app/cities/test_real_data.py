@@ -101,10 +101,18 @@ def test_helsinki_buildings_and_stations(client: TestClient) -> None:
         if cursor is None:
             break
     assert sources == {"property": 34, "levels": 232, "default": 306}
-    stations = client.put(
-        f"/v1/cities/{city_id}/charging-stations",
-        json=_document("helsinki-charging-stations.geojson"),
-    )
-    assert stations.status_code == 200 and stations.json()["station_count"] == 4
+    # Two of the four OSM stations are car chargers inside parking garages, 2-3 m from a
+    # building's outline: a drone cannot use them, and the upload says so.
+    stations_document = _document("helsinki-charging-stations.geojson")
+    refused = client.put(f"/v1/cities/{city_id}/charging-stations", json=stations_document)
+    assert refused.status_code == 422, refused.text
+    assert refused.json()["code"] == "station_in_safety_zone"
+    assert [(e["index"], e["reason"]) for e in refused.json()["errors"]] == [
+        (2, "in_safety_zone"),
+        (3, "in_safety_zone"),
+    ]
+    stations_document["features"] = stations_document["features"][:2]
+    stations = client.put(f"/v1/cities/{city_id}/charging-stations", json=stations_document)
+    assert stations.status_code == 200 and stations.json()["station_count"] == 2
     path = _path(client, city_id, [24.9445459, 60.176438], [24.9406092, 60.1746928])
     assert path.status_code == 200, path.text

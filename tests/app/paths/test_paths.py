@@ -147,11 +147,12 @@ def test_unknown_ids(client: TestClient, city: dict[str, Any]) -> None:
     )
 
 
-def test_city_without_centre(client: TestClient, city: dict[str, Any]) -> None:
-    empty = new_city(client)
-    assert_problem(
-        client.post("/v1/paths", json=_request(city, city_id=empty)), 409, "city_has_no_center"
-    )
+def test_city_never_uploaded_has_no_paths(client: TestClient, city: dict[str, Any]) -> None:
+    for center in (None, [24.9384, 60.1699]):
+        empty = new_city(client, center)
+        assert_problem(
+            client.post("/v1/paths", json=_request(city, city_id=empty)), 409, "no_buildings"
+        )
 
 
 def test_metrics_count_outcomes(client: TestClient, city: dict[str, Any]) -> None:

@@ -1,0 +1,289 @@
+"""on_invalid=skip: keep every building that has an area, whatever else is wrong with it.
+
+Skipping a feature would turn a real building into empty sky, so a feature strict mode refuses
+is read again here, as tolerantly as safety allows:
+
+- an outline that is not valid is repaired (`repair_outline`): shapely's `make_valid`, keeping
+  the union of what its "linework" and "structure" readings make of it (linework alone can turn
+  a doubly traced area into a hole), polygonal parts only;
+- a ring whose last position is not its first is closed; a hole that cannot be read is left
+  out (the courtyard is taken as built); a polygon whose outer ring cannot be read is left out;
+- a building without a usable height gets the operator's `default_height_m`, else (and for an
+  absurd height) it reaches the ceiling: `CEILING_HEIGHT_M`;
+- an unusable or duplicate id is replaced by `feature-<index>`; `properties` that are not an
+  object are ignored;
+- only what has no area is dropped (no polygon, unreadable coordinates, nothing left).
+
+Every change is a `FeatureRepair` (index, stored id, reason, what was done), answered with the
+upload and kept on the version record.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import shapely
+from shapely.geometry import MultiPolygon, Polygon
+from shapely.geometry.base import BaseGeometry
+
+from app.cities.geojson_import import (
+    BadFeature,
+    HeightRule,
+    ParsedBuildings,
+    building_height,
+    feature_id,
+    ring_positions,
+)
+from app.cities.schemas import FeatureRepair, RepairAction
+from app.common.geojson import MAX_POSITION_HEIGHT_M
+from app.errors import ErrorItem
+from core.coverage import polygonal
+
+CEILING_HEIGHT_M = MAX_POSITION_HEIGHT_M
+"""Height given to a building whose height is unknown and has no default: the highest
+`max_altitude_m` (and position height) a request may give, so it reaches every ceiling and is
+flown around, never over."""
+
+CEILING_SOURCE = "ceiling"
+"""`height_source` of such a building."""
+
+
+def repair_outline(geometry: BaseGeometry) -> Polygon | MultiPolygon | None:
+    """A valid outline covering everything an invalid one can be read to enclose, or None when
+    nothing with an area is left."""
+    linework = shapely.make_valid(geometry)
+    structure = shapely.make_valid(geometry, method="structure", keep_collapsed=False)
+    parts = [p for p in (polygonal(linework), polygonal(structure)) if p is not None]
+    if not parts:
+        return None
+    return polygonal(shapely.union_all(parts))
+
+
+@dataclass
+class _Salvage:
+    index: int
+    building_id: str | None
+    height_m: float = 0.0
+    height_source: str = ""
+    geometry: Polygon | MultiPolygon | None = None
+    notes: list[tuple[str, str, RepairAction]] = field(default_factory=list)
+    """(reason, message, action) of each change."""
+
+
+def salvage_into(
+    parsed: ParsedBuildings, features: list[Any], rule: HeightRule, id_property: str | None
+) -> None:
+    """Read every feature `parse_buildings` refused again, tolerantly; add those with an area
+    to `parsed` (in upload order), leave the rest in `parsed.errors` and record every change in
+    `parsed.repairs`."""
+    taken = set(parsed.ids)
+    salvaged: list[_Salvage] = []
+    dropped: list[ErrorItem] = []
+    for error in parsed.errors:
+        assert error.index is not None
+        salvage = _salvage(features[error.index], error.index, rule, id_property)
+        if salvage.geometry is None:
+            reason, message, _ = salvage.notes[-1]
+            dropped.append(
+                ErrorItem(index=error.index, id=error.id, reason=reason, message=message)
+            )
+        else:
+            salvage.building_id = _free_id(salvage, taken)
+            taken.add(salvage.building_id)
+            salvaged.append(salvage)
+        parsed.repairs.extend(
+            FeatureRepair(
+                index=salvage.index,
+                id=salvage.building_id if salvage.geometry is not None else error.id,
+                reason=reason,
+                message=message,
+                action=action,
+            )
+            for reason, message, action in salvage.notes
+        )
+    parsed.errors = dropped
+    _merge(parsed, salvaged)
+
+
+def _free_id(salvage: _Salvage, taken: set[str]) -> str:
+    if salvage.building_id is not None and salvage.building_id not in taken:
+        return salvage.building_id
+    if salvage.building_id is not None:
+        salvage.notes.append(
+            (
+                "duplicate_id",
+                f"id {salvage.building_id!r} is used by another feature",
+                RepairAction.ID_REPLACED,
+            )
+        )
+    candidate, n = f"feature-{salvage.index}", 1
+    while candidate in taken:
+        candidate, n = f"feature-{salvage.index}-{n}", n + 1
+    return candidate
+
+
+def _merge(parsed: ParsedBuildings, salvaged: list[_Salvage]) -> None:
+    if not salvaged:
+        return
+    rows = list(
+        zip(
+            parsed.feature_indices,
+            parsed.ids,
+            parsed.heights_m,
+            parsed.height_sources,
+            parsed.geometries.tolist(),
+            strict=True,
+        )
+    )
+    rows += [
+        (s.index, s.building_id or "", s.height_m, s.height_source, s.geometry) for s in salvaged
+    ]
+    rows.sort(key=lambda row: row[0])
+    parsed.feature_indices = [row[0] for row in rows]
+    parsed.ids = [row[1] for row in rows]
+    parsed.heights_m = [row[2] for row in rows]
+    parsed.height_sources = [row[3] for row in rows]
+    geometries = np.empty(len(rows), dtype=object)
+    geometries[:] = [row[4] for row in rows]
+    parsed.geometries = geometries
+    parsed.repairs.sort(key=lambda repair: repair.index)
+
+
+def _salvage(feature: Any, index: int, rule: HeightRule, id_property: str | None) -> _Salvage:
+    if not isinstance(feature, dict) or feature.get("type") != "Feature":
+        salvage = _Salvage(index, None)
+        salvage.notes.append(
+            ("not_a_feature", "not a GeoJSON Feature: nothing to read", RepairAction.DROPPED)
+        )
+        return salvage
+    properties = feature.get("properties")
+    salvage = _Salvage(index, None)
+    if properties is None:
+        properties = {}
+    if not isinstance(properties, dict):
+        salvage.notes.append(
+            (
+                "invalid_properties",
+                "`properties` is not an object: read without it",
+                RepairAction.PROPERTIES_IGNORED,
+            )
+        )
+        properties = {}
+    salvage.building_id = _readable_id({**feature, "properties": properties}, index, id_property)
+    if salvage.building_id is None:
+        salvage.notes.append(
+            ("invalid_id", "the id is not a usable string or integer", RepairAction.ID_REPLACED)
+        )
+    try:
+        outline = _outline(feature.get("geometry"), salvage)
+    except BadFeature as bad:
+        salvage.notes.append((bad.reason, f"{bad.message}: no area", RepairAction.DROPPED))
+        return salvage
+    salvage.height_m, salvage.height_source = _height(properties, rule, salvage)
+    salvage.geometry = outline
+    return salvage
+
+
+def _readable_id(feature: dict[str, Any], index: int, id_property: str | None) -> str | None:
+    try:
+        return feature_id(feature, index, id_property)
+    except BadFeature:
+        return None
+
+
+def _height(properties: dict[str, Any], rule: HeightRule, salvage: _Salvage) -> tuple[float, str]:
+    try:
+        return building_height(properties, rule)
+    except BadFeature as bad:
+        if bad.reason == "invalid_height" and rule.default_height_m is not None:
+            salvage.notes.append(
+                (
+                    bad.reason,
+                    f"{bad.message}: given default_height_m {rule.default_height_m:g} m",
+                    RepairAction.DEFAULT_HEIGHT,
+                )
+            )
+            return rule.default_height_m, "default"
+        salvage.notes.append(
+            (
+                bad.reason,
+                f"{bad.message}: taken as reaching the ceiling ({CEILING_HEIGHT_M:g} m)",
+                RepairAction.CEILING_HEIGHT,
+            )
+        )
+        return CEILING_HEIGHT_M, CEILING_SOURCE
+
+
+def _outline(geometry: Any, salvage: _Salvage) -> Polygon | MultiPolygon:
+    """The feature's outline in WGS84, valid, with an area; `BadFeature` when there is none."""
+    if not isinstance(geometry, dict):
+        raise BadFeature("missing_geometry", "feature has no geometry")
+    kind, coordinates = geometry.get("type"), geometry.get("coordinates")
+    if kind not in ("Polygon", "MultiPolygon"):
+        raise BadFeature("unsupported_geometry_type", f"geometry type {kind!r} is not a polygon")
+    if not isinstance(coordinates, list):
+        raise BadFeature("invalid_coordinates", "`coordinates` must be an array")
+    polygons = coordinates if kind == "MultiPolygon" else [coordinates]
+    read: list[Polygon] = []
+    for polygon in polygons:
+        if not isinstance(polygon, list) or not polygon:
+            continue
+        try:
+            shell = _ring(polygon[0], salvage)
+        except BadFeature as bad:
+            salvage.notes.append(
+                (bad.reason, f"{bad.message}: a polygon left out", RepairAction.OUTLINE_REPAIRED)
+            )
+            continue
+        holes = []
+        for raw in polygon[1:]:
+            try:
+                holes.append(_ring(raw, salvage))
+            except BadFeature as bad:
+                salvage.notes.append(
+                    (
+                        bad.reason,
+                        f"{bad.message}: the hole left out (taken as built)",
+                        RepairAction.OUTLINE_REPAIRED,
+                    )
+                )
+        read.append(Polygon(shell, holes))
+    if not read:
+        reason = salvage.notes.pop()[0] if salvage.notes else "empty_geometry"
+        raise BadFeature(reason, "no polygon could be read")
+    outline: Polygon | MultiPolygon = read[0] if kind == "Polygon" else MultiPolygon(read)
+    if outline.is_valid and not outline.is_empty and outline.area > 0:
+        return outline
+    reason = str(shapely.is_valid_reason(outline)) if not outline.is_empty else "geometry is empty"
+    repaired = repair_outline(outline)
+    if repaired is None:
+        raise BadFeature("invalid_geometry", f"{reason}; nothing with an area is left")
+    salvage.notes.append(
+        ("invalid_geometry", f"{reason}: repaired with make_valid", RepairAction.OUTLINE_REPAIRED)
+    )
+    return repaired
+
+
+def _ring(raw: Any, salvage: _Salvage) -> Any:
+    """A ring's positions, closed when its last position was not its first."""
+    try:
+        return ring_positions(raw)
+    except BadFeature as bad:
+        if bad.reason not in ("unclosed_ring", "too_few_positions") or _is_closed(raw):
+            raise
+        closed = ring_positions([*raw, raw[0]])
+        salvage.notes.append(
+            (bad.reason, "the ring was not closed: closed", RepairAction.RING_CLOSED)
+        )
+        return closed
+
+
+def _is_closed(raw: list[Any]) -> bool:
+    """Whether a ring (already known to be a list of positions) ends where it starts, or is
+    too short to be closed by repeating its start."""
+    if len(raw) < 3:
+        return True
+    first, last = raw[0], raw[-1]
+    return isinstance(first, list) and isinstance(last, list) and first[:2] == last[:2]
