@@ -47,8 +47,9 @@ class RepairAction(StrEnum):
     """Not stored: it has no area the service could read (no polygon, unreadable coordinates,
     nothing left after repair), or it lies nowhere near the city's area."""
     OUTLINE_REPAIRED = "outline_repaired"
-    """An invalid outline made valid (shapely.make_valid; polygonal parts kept) or a ring that
-    could not be read left out (a hole: the courtyard is then taken as built)."""
+    """An invalid outline made valid (the polygonal parts of shapely.make_valid, united with
+    every area its outer rings enclose; holes filled), or a ring that could not be read left
+    out (a hole: the courtyard is then taken as built)."""
     RING_CLOSED = "ring_closed"
     """A ring whose last position was not its first was closed."""
     DEFAULT_HEIGHT = "default_height"
