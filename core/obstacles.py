@@ -76,11 +76,14 @@ def _split_footprint(footprint: Polygon, envelope: Envelope) -> list[Polygon]:
     return halves
 
 
-def _polygons(geometry: BaseGeometry) -> list[Polygon]:
+def _polygons(geometry: BaseGeometry, min_area_m2: float = 1e-6) -> list[Polygon]:
+    """The polygons of `geometry` larger than `min_area_m2`. Crumbs of a split are dropped
+    (their neighbour's envelope, grown by r, covers them); a building's own parts are all kept
+    (`min_area_m2=0`): a 1 m x 0.1 um footprint is still a building."""
     if isinstance(geometry, Polygon):
-        return [geometry] if not geometry.is_empty and geometry.area > 1e-6 else []
+        return [geometry] if not geometry.is_empty and geometry.area > min_area_m2 else []
     if hasattr(geometry, "geoms"):
-        return [p for g in geometry.geoms for p in _polygons(g)]
+        return [p for g in geometry.geoms for p in _polygons(g, min_area_m2)]
     return []
 
 
@@ -93,7 +96,7 @@ def _fit_city(
     pending = [
         (part, index)
         for index, building in enumerate(buildings)
-        for part in _polygons(building.footprint)
+        for part in _polygons(building.footprint, min_area_m2=0.0)
     ]
     result: list[tuple[Envelope, Polygon, int]] = []
     r = safety_distance_m

@@ -211,18 +211,14 @@ class BuildingService:
         so no path can come within a safety distance of it. A nearer one is kept."""
         if not len(parsed.geometries):
             return np.empty(0, dtype=object)
-        footprints = projection_of(city).geometries_to_local(parsed.geometries)
+        projection = projection_of(city)
+        footprints = projection.geometries_to_local(parsed.geometries)
         bad, codes, messages = geometry_problems(footprints)
         problems: dict[int, tuple[str, str]] = dict(
             zip(np.flatnonzero(bad).tolist(), zip(codes, messages, strict=True), strict=True)
         )
         if skip_invalid:
-            for position in np.flatnonzero(bad).tolist():
-                repaired = repair_outline(footprints[position])
-                if repaired is not None:
-                    footprints[position], bad[position] = repaired, False
-                    code, text = problems.pop(position)
-                    self._note(parsed, position, code, f"{text} (in local metres): repaired")
+            self._repair_outlines(parsed, footprints, bad, problems, projection)
         settings = self.resources.settings
         radius_m = settings.max_city_radius_m
         far = ~bad & (np.max(np.abs(shapely.bounds(footprints)), axis=1) > radius_m)
@@ -249,6 +245,32 @@ class BuildingService:
         drop_invalid(parsed, mask, [code for code, _ in ordered], [text for _, text in ordered])
         parsed.repairs.sort(key=lambda repair: repair.index)
         return np.asarray(footprints[~mask])
+
+    def _repair_outlines(
+        self,
+        parsed: ParsedBuildings,
+        footprints: np.ndarray,
+        bad: np.ndarray,
+        problems: dict[int, tuple[str, str]],
+        projection: LocalProjection,
+    ) -> None:
+        """Repair, in local metres, every outline invalid in lon/lat (a salvaged feature) or
+        in local metres (projection can fold a nearly degenerate one), and store the repaired
+        outline's lon/lat. What has no area left stays `bad` (dropped)."""
+        invalid_lonlat = ~shapely.is_valid(parsed.geometries)
+        for position in np.flatnonzero(bad | invalid_lonlat).tolist():
+            if bad[position]:
+                repaired = repair_outline(footprints[position])
+                if repaired is None:
+                    continue
+                code, text = problems.pop(position)
+                footprints[position], bad[position] = repaired, False
+            else:
+                code = "invalid_geometry"
+                text = str(shapely.is_valid_reason(parsed.geometries[position]))
+            self._note(parsed, position, code, f"{text}: repaired, every area it encloses kept")
+            outline = np.array([footprints[position]], dtype=object)
+            parsed.geometries[position] = projection.geometries_to_wgs84(outline)[0]
 
     @staticmethod
     def _note(

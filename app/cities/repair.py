@@ -3,9 +3,10 @@
 Skipping a feature would turn a real building into empty sky, so a feature strict mode refuses
 is read again here, as tolerantly as safety allows:
 
-- an outline that is not valid is repaired (`repair_outline`): the polygonal parts of
-  shapely's `make_valid`, united with every face its exterior rings enclose (make_valid alone
-  can turn an area the outline encloses into a hole);
+- an outline that is not valid is repaired (`repair_outline`, in the city's local metres, where
+  the planner uses it and floats are finest: in degrees a 0.1 mm sliver can vanish): the
+  polygonal parts of shapely's `make_valid`, united with every face its exterior rings
+  enclose (make_valid alone can turn an area the outline encloses into a hole);
 - a ring whose last position is not its first is closed; a hole that cannot be read is left
   out (the courtyard is taken as built); a polygon whose outer ring cannot be read is left out;
 - a building without a usable height gets the operator's `default_height_m`, else (and for an
@@ -58,6 +59,8 @@ def repair_outline(geometry: BaseGeometry) -> Polygon | MultiPolygon | None:
     leave an area the outline encloses out as a hole (17 % of random self-intersecting rings
     lose area that way, even with its "structure" method added), so every face the exterior
     rings enclose is added to its polygonal parts; a repaired outline's holes are filled."""
+    if geometry.is_empty:
+        return None
     exteriors = [
         polygon.exterior
         for polygon in shapely.get_parts(geometry).tolist()
@@ -87,58 +90,21 @@ def salvage_into(
 ) -> None:
     """Read every feature `parse_buildings` refused again, tolerantly; add those with an area
     to `parsed` (in upload order), leave the rest in `parsed.errors` and record every change in
-    `parsed.repairs`."""
-    taken = set(parsed.ids)
-    salvaged: list[_Salvage] = []
-    dropped: list[ErrorItem] = []
-    for error in parsed.errors:
-        assert error.index is not None
-        salvage = _salvage(features[error.index], error.index, rule, id_property)
-        if salvage.geometry is None:
-            reason, message, _ = salvage.notes[-1]
-            dropped.append(
-                ErrorItem(index=error.index, id=error.id, reason=reason, message=message)
-            )
-        else:
-            salvage.building_id = _free_id(salvage, taken)
-            taken.add(salvage.building_id)
-            salvaged.append(salvage)
-        parsed.repairs.extend(
-            FeatureRepair(
-                index=salvage.index,
-                id=salvage.building_id if salvage.geometry is not None else error.id,
-                reason=reason,
-                message=message,
-                action=action,
-            )
-            for reason, message, action in salvage.notes
-        )
-    parsed.errors = dropped
-    _merge(parsed, salvaged)
-
-
-def _free_id(salvage: _Salvage, taken: set[str]) -> str:
-    if salvage.building_id is not None and salvage.building_id not in taken:
-        return salvage.building_id
-    if salvage.building_id is not None:
-        salvage.notes.append(
-            (
-                "duplicate_id",
-                f"id {salvage.building_id!r} is used by another feature",
-                RepairAction.ID_REPLACED,
-            )
-        )
-    candidate, n = f"feature-{salvage.index}", 1
-    while candidate in taken:
-        candidate, n = f"feature-{salvage.index}-{n}", n + 1
-    return candidate
-
-
-def _merge(parsed: ParsedBuildings, salvaged: list[_Salvage]) -> None:
-    if not salvaged:
-        return
-    rows = list(
-        zip(
+    `parsed.repairs`. Ids are settled in upload order: the first feature with an id keeps it,
+    a later one (and one without a usable id) gets `feature-<index>`."""
+    salvaged = [
+        _salvage(features[error.index], error.index, rule, id_property)
+        for error in parsed.errors
+        if error.index is not None
+    ]
+    dropped = [s for s in salvaged if s.geometry is None]
+    parsed.errors = [
+        ErrorItem(index=s.index, id=s.building_id, reason=s.notes[-1][0], message=s.notes[-1][1])
+        for s in dropped
+    ]
+    buildings = [
+        _Salvage(index, building_id, height, source, geometry)
+        for index, building_id, height, source, geometry in zip(
             parsed.feature_indices,
             parsed.ids,
             parsed.heights_m,
@@ -146,19 +112,48 @@ def _merge(parsed: ParsedBuildings, salvaged: list[_Salvage]) -> None:
             parsed.geometries.tolist(),
             strict=True,
         )
-    )
-    rows += [
-        (s.index, s.building_id or "", s.height_m, s.height_source, s.geometry) for s in salvaged
     ]
-    rows.sort(key=lambda row: row[0])
-    parsed.feature_indices = [row[0] for row in rows]
-    parsed.ids = [row[1] for row in rows]
-    parsed.heights_m = [row[2] for row in rows]
-    parsed.height_sources = [row[3] for row in rows]
-    geometries = np.empty(len(rows), dtype=object)
-    geometries[:] = [row[4] for row in rows]
+    buildings += [s for s in salvaged if s.geometry is not None]
+    buildings.sort(key=lambda b: b.index)
+    _settle_ids(buildings)
+    parsed.feature_indices = [b.index for b in buildings]
+    parsed.ids = [b.building_id or "" for b in buildings]
+    parsed.heights_m = [b.height_m for b in buildings]
+    parsed.height_sources = [b.height_source for b in buildings]
+    geometries = np.empty(len(buildings), dtype=object)
+    geometries[:] = [b.geometry for b in buildings]
     parsed.geometries = geometries
-    parsed.repairs.sort(key=lambda repair: repair.index)
+    parsed.repairs.extend(
+        FeatureRepair(
+            index=s.index, id=s.building_id, reason=reason, message=message, action=action
+        )
+        for s in sorted([*buildings, *dropped], key=lambda b: b.index)
+        for reason, message, action in s.notes
+    )
+
+
+def _settle_ids(buildings: list[_Salvage]) -> None:
+    """Give every building a unique id, in upload order; replacements avoid every id in the
+    upload, so no feature loses its own id to one."""
+    wanted = {b.building_id for b in buildings if b.building_id is not None}
+    taken: set[str] = set()
+    for b in buildings:
+        if b.building_id is not None and b.building_id not in taken:
+            taken.add(b.building_id)
+            continue
+        if b.building_id is not None:
+            b.notes.append(
+                (
+                    "duplicate_id",
+                    f"id {b.building_id!r} is used by an earlier feature",
+                    RepairAction.ID_REPLACED,
+                )
+            )
+        candidate, n = f"feature-{b.index}", 1
+        while candidate in taken or candidate in wanted:
+            candidate, n = f"feature-{b.index}-{n}", n + 1
+        b.building_id = candidate
+        taken.add(candidate)
 
 
 def _salvage(feature: Any, index: int, rule: HeightRule, id_property: str | None) -> _Salvage:
@@ -227,7 +222,9 @@ def _height(properties: dict[str, Any], rule: HeightRule, salvage: _Salvage) -> 
 
 
 def _outline(geometry: Any, salvage: _Salvage) -> Polygon | MultiPolygon:
-    """The feature's outline in WGS84, valid, with an area; `BadFeature` when there is none."""
+    """The feature's outline in WGS84 as far as it can be read, maybe invalid (it is repaired
+    in local metres, `repair_outline`, once the city's projection is known); `BadFeature` when
+    no polygon can be read."""
     if not isinstance(geometry, dict):
         raise BadFeature("missing_geometry", "feature has no geometry")
     kind, coordinates = geometry.get("type"), geometry.get("coordinates")
@@ -263,17 +260,7 @@ def _outline(geometry: Any, salvage: _Salvage) -> Polygon | MultiPolygon:
     if not read:
         reason = salvage.notes.pop()[0] if salvage.notes else "empty_geometry"
         raise BadFeature(reason, "no polygon could be read")
-    outline: Polygon | MultiPolygon = read[0] if kind == "Polygon" else MultiPolygon(read)
-    if outline.is_valid and not outline.is_empty and outline.area > 0:
-        return outline
-    reason = str(shapely.is_valid_reason(outline)) if not outline.is_empty else "geometry is empty"
-    repaired = repair_outline(outline)
-    if repaired is None:
-        raise BadFeature("invalid_geometry", f"{reason}; nothing with an area is left")
-    salvage.notes.append(
-        ("invalid_geometry", f"{reason}: repaired with make_valid", RepairAction.OUTLINE_REPAIRED)
-    )
-    return repaired
+    return read[0] if kind == "Polygon" else MultiPolygon(read)
 
 
 def _ring(raw: Any, salvage: _Salvage) -> Any:

@@ -90,3 +90,49 @@ def test_bad_documents(client: TestClient) -> None:
         client.put("/v1/cities/none/charging-stations", json=collection()), 404, "city_not_found"
     )
     assert_problem(client.get("/v1/cities/none/charging-stations"), 404, "city_not_found")
+
+
+def test_a_station_on_the_far_side_of_the_world_is_refused(client: TestClient) -> None:
+    """Today's code accepted it, and every plan in the city then failed `outside_city`."""
+    city_id = city_with_buildings(client)
+    url = f"/v1/cities/{city_id}/charging-stations"
+    far = _station("antipode", [-155.0615, -60.1699])
+    body = assert_problem(
+        client.put(url, json=collection(_station("ok", lonlat(50, 50)), far)),
+        422,
+        "outside_coverage",
+    )
+    assert [(e["index"], e["id"], e["reason"]) for e in body["errors"]] == [
+        (1, "antipode", "outside_city")
+    ]
+    beyond = _station("beyond", lonlat(2_000, 0))
+    body = assert_problem(client.put(url, json=collection(beyond)), 422, "outside_coverage")
+    assert [(e["index"], e["id"], e["reason"]) for e in body["errors"]] == [
+        (0, "beyond", "outside_coverage")
+    ]
+    assert client.get(url).json()["features"] == []
+
+
+def test_a_station_inside_a_safety_zone_is_refused(client: TestClient) -> None:
+    city_id = city_with_buildings(client)  # block b11 spans -15..15 m
+    url = f"/v1/cities/{city_id}/charging-stations"
+    document = collection(
+        _station("street", lonlat(50, 50)),
+        _station("on-roof", lonlat(0, 0)),
+        _station("beside", lonlat(18, 0)),
+    )
+    body = assert_problem(client.put(url, json=document), 422, "station_in_safety_zone")
+    assert [(e["index"], e["id"], e["reason"]) for e in body["errors"]] == [
+        (1, "on-roof", "in_safety_zone"),
+        (2, "beside", "in_safety_zone"),
+    ]
+    assert client.get(url).json()["features"] == []
+
+
+def test_stations_need_buildings_to_be_checked(client: TestClient) -> None:
+    city_id = new_city(client, [24.9384, 60.1699])
+    url = f"/v1/cities/{city_id}/charging-stations"
+    assert_problem(
+        client.put(url, json=collection(_station("s", lonlat(0, 0)))), 409, "no_buildings"
+    )
+    assert client.put(url, json=collection()).json()["station_count"] == 0
