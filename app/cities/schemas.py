@@ -112,10 +112,13 @@ class BuildingVersionOut(BaseModel):
 
 class BuildingCollection(BaseModel):
     """One page of a city's current buildings. Each feature's properties hold `id`,
-    `height_m` (metres above the ground), `height_source` (property, levels or default) and
-    `envelope`: the elliptic cylinder the planner keeps clear of (`center` [lon, lat], local
-    `center_x_m`/`center_y_m`, `semi_major_m`, `semi_minor_m`, `angle_rad` counter-clockwise
-    from east, `roof_m`, `safety_distance_m`)."""
+    `height_m` (metres above the ground), `height_source` (property, levels, default, or
+    ceiling: unknown, stored as 10000 m by on_invalid=skip) and `envelopes`: every elliptic
+    cylinder the planner keeps clear of at `safety_distance_m` (one, or several for a long or
+    bent footprint it splits), each with `center` [lon, lat], local `center_x_m`/`center_y_m`,
+    `semi_major_m`, `semi_minor_m`, `angle_rad` counter-clockwise from east, `roof_m` and
+    `safety_distance_m`. (The single `envelope` of earlier versions was refitted around the
+    whole footprint and was not what the planner used for split buildings: it is gone.)"""
 
     type: Literal["FeatureCollection"] = "FeatureCollection"
     altitude_reference: Literal["AGL"] = ALTITUDE_REFERENCE

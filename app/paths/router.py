@@ -38,5 +38,7 @@ def plan_path(body: PathRequest, paths: Paths) -> GeoJSONResponse:
     partial path). `options.safety_distance_m` must be one of PLANNER_SAFETY_DISTANCES_M (2, 5,
     10, 20 by default; else `unsupported_safety_distance`). Errors: `start_in_safety_zone`,
     `goal_in_safety_zone`, `no_path`, `above_max_altitude`, `planning_timeout`,
-    `payload_exceeds_capacity`, `outside_city`, `city_not_found`, `vehicle_not_found`."""
+    `payload_exceeds_capacity`, `outside_city`, `outside_coverage` (an end outside the city's
+    coverage, or a path leaving it), `no_buildings` (409: no coverage), `city_not_found`,
+    `vehicle_not_found`."""
     return GeoJSONResponse(paths.plan(body))

@@ -66,8 +66,11 @@ def create_plan(
     to PLANNER_MAX_REQUEST_BYTES (1 MiB; 413 `payload_too_large`). Deliveries that cannot be
     served (payload too heavy, inside a building's safety zone, unreachable) are listed in
     `unserved` with a reason; a depot inside a safety zone is `depot_in_safety_zone`. Other
-    errors: `unsupported_safety_distance`, `outside_city`, `city_not_found`,
-    `vehicle_not_found`."""
+    errors: `unsupported_safety_distance`, `outside_city`, `outside_coverage` (the depot, a
+    delivery or a planned leg outside the city's coverage), `no_buildings` (409: no coverage),
+    `city_not_found`, `vehicle_not_found`. Charging stations the plan must not use (inside a
+    building's safety zone at this safety distance, or outside the coverage) are left out and
+    listed in `excluded_stations`."""
     key = normalise_key(idempotency_key) if idempotency_key is not None else None
     answer = plans.create(body, key or None)
     return JSONResponse(
