@@ -43,7 +43,7 @@ StationUploads = Annotated[StationService, Depends(station_writer)]
 
 @router.put(
     "",
-    responses=problem_responses(400, 404, 422),
+    responses=problem_responses(400, 404, 409, 422),
     openapi_extra={
         "requestBody": {
             "required": True,
