@@ -69,6 +69,7 @@ UPLOAD_RESULT: dict[str, Any] = {
     "version": 1,
     "building_count": 2,
     "skipped": [],
+    "repairs": [],
     "center": [24.9384, 60.1699],
 }
 
@@ -98,17 +99,64 @@ BUILDING_COLLECTION: dict[str, Any] = {
                 "id": "block-0-0",
                 "height_m": 10.0,
                 "height_source": "property",
-                "envelope": {
-                    "center": [24.93434714, 60.16828436],
-                    "center_x_m": -225.0,
-                    "center_y_m": -180.0,
-                    "semi_major_m": 26.22,
-                    "semi_minor_m": 26.22,
-                    "angle_rad": 0.2699,
-                    "roof_m": 10.0,
-                    "safety_distance_m": 5.0,
-                },
+                "envelopes": [
+                    {
+                        "center": [24.93434714, 60.16828436],
+                        "center_x_m": -225.0,
+                        "center_y_m": -180.0,
+                        "semi_major_m": 26.22,
+                        "semi_minor_m": 26.22,
+                        "angle_rad": 0.2699,
+                        "roof_m": 10.0,
+                        "safety_distance_m": 5.0,
+                    }
+                ],
             },
         }
     ],
+}
+
+BUILDING_VERSION: dict[str, Any] = {
+    "city_id": "01a27789672fa4d5ab3e098835643559",
+    "version": 2,
+    "building_count": 2,
+    "skipped_count": 0,
+    "created_at": "2026-12-15T09:30:00+00:00",
+    "repairs": [
+        {
+            "index": 1,
+            "id": "block-0-1",
+            "reason": "missing_height",
+            "message": "no usable height: the operator's default_height_m of 12 m",
+            "action": "default_height",
+        }
+    ],
+}
+"""An on_invalid=skip upload in which one building had no height."""
+
+COVERAGE_POLYGON: dict[str, Any] = {
+    "type": "Polygon",
+    "coordinates": [
+        [
+            [24.9290, 60.1650],
+            [24.9480, 60.1650],
+            [24.9480, 60.1745],
+            [24.9290, 60.1745],
+            [24.9290, 60.1650],
+        ]
+    ],
+}
+"""An operator's coverage: the blocks between the harbour and the railway station."""
+
+COVERAGE: dict[str, Any] = {
+    "type": "Feature",
+    "id": "coverage-01a27789672fa4d5ab3e098835643559",
+    "geometry": COVERAGE_POLYGON,
+    "properties": {
+        "city_id": "01a27789672fa4d5ab3e098835643559",
+        "source": "uploaded",
+        "building_version": 2,
+        "margin_m": None,
+        "area_m2": 1113000.0,
+    },
 }

@@ -48,5 +48,6 @@ def plan_path(body: PathRequest, paths: Paths) -> GeoJSONResponse:
     Figures are computed from the returned, rounded positions (README, "Figures"). Errors:
     `start_in_safety_zone`, `goal_in_safety_zone`, `no_path`, `above_max_altitude`,
     `planning_timeout`, `exceeds_battery`, `payload_exceeds_capacity`, `outside_city`,
-    `city_not_found`, `vehicle_not_found`."""
+    `outside_coverage` (an end outside the city's coverage, or a path leaving it),
+    `no_buildings` (409: no coverage), `city_not_found`, `vehicle_not_found`."""
     return GeoJSONResponse(paths.plan(body))

@@ -14,6 +14,7 @@ from app.common.geojson import ALTITUDE_REFERENCE, bbox_of
 from app.errors import (
     ErrorItem,
     ExceedsBattery,
+    OutsideCoverage,
     PlanningFailed,
     PlanningTimeout,
     UnprocessableError,
@@ -23,7 +24,10 @@ from app.paths.schemas import PathRequest, leg_params
 from app.planning import (
     FAILURE_CODES,
     check_payload,
+    check_points_covered,
     check_safety_distance,
+    coverage_item,
+    leg_exit_item,
     load_context,
     local_point,
     planning_slot,
@@ -69,6 +73,10 @@ class PathService:
         model = context.model
         start = local_point(model, request.start, settings.max_city_radius_m, "start")
         goal = local_point(model, request.goal, settings.max_city_radius_m, "goal")
+        check_points_covered(
+            context.coverage,
+            [(coverage_item("start"), *start[:2]), (coverage_item("goal"), *goal[:2])],
+        )
         with planning_slot(self.resources, self.tenant_id, budget):
             budget_s = prepare_layer(
                 model, request.options.safety_distance_m, budget.planning_deadline_s(1)
@@ -94,6 +102,12 @@ class PathService:
                 code,
                 result.message,
                 [ErrorItem(id=result.building_id, reason=code, message=result.message)],
+            )
+        leaving = leg_exit_item(context.coverage, result.samples, model.projection, "path")
+        if leaving is not None:
+            raise OutsideCoverage(
+                "the path leaves the area the city's data covers; see GET /v1/cities/{id}/coverage",
+                [leaving],
             )
         leg = render_leg(result.samples, model.projection, vehicle, payload_kg)
         if leg.energy_wh > available_wh:

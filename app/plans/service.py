@@ -10,12 +10,14 @@ from typing import Any
 
 from sqlalchemy.orm import Session
 
+from app.charging_stations.checks import StationPoint, station_problems
 from app.charging_stations.repository import StationRepository
 from app.cities.service import CityService
 from app.errors import (
     DepotInSafetyZone,
     DuplicateDeliveryId,
     ErrorItem,
+    OutsideCoverage,
     PlanningTimeout,
     PlanNotFound,
     ProblemError,
@@ -28,7 +30,10 @@ from app.paths.schemas import leg_params
 from app.planning import (
     PlanningContext,
     RequestBudget,
+    check_points_covered,
     check_safety_distance,
+    coverage_item,
+    leg_exit_item,
     load_context,
     local_point,
     planning_slot,
@@ -128,10 +133,11 @@ class PlanService:
             if request.options.use_charging_stations
             else []
         )
-        station_positions = [(s.station_id, [s.lon, s.lat]) for s in stations]
+        station_points = [StationPoint(None, s.station_id, s.lon, s.lat) for s in stations]
         context = load_context(self.session, self.resources, request, self.tenant_id, budget)
-        job = self._job(request, context, station_positions)
+        job, excluded = self._job(request, context, station_points)
         plan = self._plan(request, context, job, budget)
+        _check_legs_covered(plan, context)
         count = len(request.deliveries)
         rendered = render.render(plan, count, context.model.projection, context.vehicle)
         record = PlanRecord(
@@ -144,6 +150,9 @@ class PlanService:
             summary_json=json.dumps(rendered.summary),
             unserved_json=json.dumps(rendered.unserved),
             route_json=json.dumps(rendered.route),
+            excluded_stations_json=json.dumps(
+                [{"id": e.id, "reason": e.reason, "message": e.message} for e in excluded]
+            ),
         )
         self.plans.add(record)
         if claim is not None:
@@ -202,8 +211,11 @@ class PlanService:
         self,
         request: PlanRequest,
         context: PlanningContext,
-        stations: list[tuple[str, list[float]]],
-    ) -> DeliveryJob:
+        stations: list[StationPoint],
+    ) -> tuple[DeliveryJob, list[ErrorItem]]:
+        """The core's job in local metres, and the stations left out of it (see
+        `app.charging_stations.checks`). The depot and every delivery must lie in the
+        coverage (422 `outside_coverage` listing each one outside)."""
         model, radius = context.model, self.resources.settings.max_city_radius_m
         depot_x, depot_y, _ = local_point(model, request.depot, radius, "depot")
         safety_m = request.options.safety_distance_m
@@ -227,11 +239,23 @@ class PlanService:
             customers.append(
                 Customer(delivery.id, x, y, rounded(delivery.payload_kg, MASS_DECIMALS))
             )
+        check_points_covered(
+            context.coverage,
+            [(coverage_item("depot"), depot_x, depot_y)]
+            + [
+                (coverage_item(f"deliveries[{index}].location", index, c.id), c.x_m, c.y_m)
+                for index, c in enumerate(customers)
+            ],
+        )
+        excluded = station_problems(model, context.coverage, stations, safety_m, radius)
+        unusable = {item.id for item in excluded}
         charging = []
-        for station_id, position in stations:
-            x, y, _ = local_point(model, position, radius, f"station {station_id}")
-            charging.append(ChargingStation(station_id, x, y))
-        return DeliveryJob(depot_x, depot_y, tuple(customers), tuple(charging))
+        for station in stations:
+            if station.id not in unusable:
+                x, y = model.projection.point_to_local(station.lon, station.lat)
+                charging.append(ChargingStation(station.id, x, y))
+        job = DeliveryJob(depot_x, depot_y, tuple(customers), tuple(charging))
+        return job, excluded
 
     def _record(self, plan_id: str) -> PlanRecord:
         record = self.plans.get(plan_id, self.tenant_id)
@@ -264,6 +288,30 @@ def _check_unique_ids(request: PlanRequest) -> None:
         raise DuplicateDeliveryId(errors=duplicates)
 
 
+def _check_legs_covered(plan: DeliveryPlan, context: PlanningContext) -> None:
+    """422 `outside_coverage` when a planned leg leaves the coverage, naming every such leg:
+    the planner does not yet keep legs inside it, so such a plan is refused, never answered."""
+    leaving = []
+    for trip_index, trip in enumerate(plan.trips):
+        for leg_index, leg in enumerate(trip.legs):
+            origin, target = trip.stops[leg_index], trip.stops[leg_index + 1]
+            item = leg_exit_item(
+                context.coverage,
+                leg.samples,
+                context.model.projection,
+                f"trips[{trip_index}].legs[{leg_index}]",
+                f"the leg from {origin.id!r} to {target.id!r}",
+            )
+            if item is not None:
+                leaving.append(item)
+    if leaving:
+        raise OutsideCoverage(
+            f"{len(leaving)} leg(s) of the plan leave the area the city's data covers; see "
+            "GET /v1/cities/{id}/coverage",
+            leaving,
+        )
+
+
 def _document(record: PlanRecord, rendered: render.RenderedPlan | None = None) -> dict[str, Any]:
     """The plan as answered; from the stored JSON, or from what was just rendered and stored
     (the same content, without parsing a large route back)."""
@@ -276,6 +324,7 @@ def _document(record: PlanRecord, rendered: render.RenderedPlan | None = None) -
         "created_at": record.created_at.isoformat(),
         "summary": rendered.summary if rendered else json.loads(record.summary_json),
         "unserved": rendered.unserved if rendered else json.loads(record.unserved_json),
+        "excluded_stations": json.loads(record.excluded_stations_json),
         "route": rendered.route if rendered else _stored_route(record),
     }
 
