@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 import shapely
 
-from core.envelope import fit_envelopes
+from core.airspace.envelope import fit_envelopes
 from core.model import Building, FloatArray
 
 DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"

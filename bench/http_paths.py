@@ -1,5 +1,5 @@
 """POST /v1/paths over real HTTP on loopback in a city of E14's size (160 cylinders in a
-2 km x 2 km map, `core.scenarios.table3_instance("E14", seed)`), timed per request.
+2 km x 2 km map, `bench.scenarios.table3_instance("E14", seed)`), timed per request.
 
     python -m bench.http_paths [--requests 200] [--seed 1]
 
@@ -23,9 +23,9 @@ import numpy as np
 import shapely
 
 from app.cities.projection import LocalProjection
+from bench.scenarios import table3_instance
 from bench.server import AUTH, serve
 from core.model import Building
-from core.scenarios import table3_instance
 
 CENTER = (139.70, 35.69)
 """Where the synthetic city is placed (any land-sized spot works: it is projected back)."""

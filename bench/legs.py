@@ -17,10 +17,10 @@ import math
 import statistics
 import time
 
-from core.leg_planner import plan_leg
+from bench.scenarios import TABLE3, table3_instance
+from core.airspace.obstacles import ObstacleIndex
+from core.leg.planner import plan_leg
 from core.model import LegResult, PlanningParams, Vehicle
-from core.obstacles import ObstacleIndex
-from core.scenarios import TABLE3, table3_instance
 
 
 def _percentile(values: list[float], q: float) -> float:

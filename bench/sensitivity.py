@@ -29,8 +29,8 @@ import shapely
 from pyproj import Transformer
 from shapely.geometry import MultiPolygon, Polygon, shape
 
+from core.airspace.obstacles import ObstacleIndex
 from core.model import Building, PlanningParams, Vehicle
-from core.obstacles import ObstacleIndex
 from core.routing import ChargingStation, Customer, DeliveryJob, RoutingOptions, plan_deliveries
 
 DATA = (

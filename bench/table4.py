@@ -35,10 +35,10 @@ import numpy as np
 from tqdm import tqdm
 
 from bench.baselines import HAVE_OMPL, PLANNERS, judge
+from bench.scenarios import TABLE3, Scenario, table3_instance
+from core.airspace.obstacles import ObstacleIndex
 from core.energy import path_energy_wh
 from core.model import FloatArray, PlanningParams, Vehicle
-from core.obstacles import ObstacleIndex
-from core.scenarios import TABLE3, Scenario, table3_instance
 
 OUT = Path(__file__).resolve().parent / "out"
 CSV_COLUMNS = (

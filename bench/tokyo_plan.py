@@ -22,10 +22,10 @@ import pyproj
 import shapely
 from shapely.geometry import shape
 
+from core.airspace.obstacles import ObstacleIndex
 from core.energy import path_energy_wh
-from core.leg_planner import plan_leg
+from core.leg.planner import plan_leg
 from core.model import Building, LegFailure, LegResult, PlanningParams, Vehicle
-from core.obstacles import ObstacleIndex
 from core.routing import (
     ChargingStation,
     Customer,

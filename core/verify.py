@@ -1,7 +1,7 @@
 """The independent verifier: measures a sampled path against the real buildings.
 
 It judges safety against prisms (each footprint extruded from the ground to its roof), never the
-planner's envelopes, and shares no code with `core.envelope`, so a mistake in the planner's
+planner's envelopes, and shares no code with `core.airspace.envelope`, so a mistake in the planner's
 geometry cannot hide itself. It uses exact shapely distances: the distance from a point to the
 prism F x (-inf, h] is exactly hypot(dh, dv), with dh the 2D distance to the footprint F (0
 inside it, the distance to a courtyard's wall inside a hole) and dv = max(0, z - h). python-fcl

@@ -26,7 +26,7 @@ from app.planning import (
     prepare_layer,
 )
 from app.resources import Resources
-from core.leg_planner import plan_leg
+from core.leg.planner import plan_leg
 from core.model import LegFailure, PlanningParams, PlanningTimeoutError
 
 

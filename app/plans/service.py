@@ -37,7 +37,7 @@ from app.plans.models import PlanRecord
 from app.plans.repository import PlanRepository
 from app.plans.schemas import PlanRequest
 from app.resources import Resources
-from core.leg_planner import VERIFY_SLACK_M
+from core.leg.planner import VERIFY_SLACK_M
 from core.model import PlanningParams, PlanningTimeoutError
 from core.routing import plan_deliveries
 from core.routing.types import ChargingStation, Customer, DeliveryJob, RoutingOptions

@@ -28,8 +28,8 @@ from bench.baselines.common import (
     hard_margin,
     point_free,
 )
+from core.airspace.obstacles import ObstacleIndex
 from core.model import FloatArray, PlanningParams, Vehicle
-from core.obstacles import ObstacleIndex
 
 STEP_M = 4.0
 INFLUENCE_M = 40.0

@@ -19,9 +19,9 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from core.leg_planner import flyable_samples
+from core.airspace.obstacles import EnvelopeLayer, ObstacleIndex
+from core.leg.planner import flyable_samples
 from core.model import FloatArray, PlanningParams, Vehicle
-from core.obstacles import EnvelopeLayer, ObstacleIndex
 from core.verify import verify_path, violations
 
 Point3 = tuple[float, float, float]
@@ -41,7 +41,7 @@ TOP_MARGIN_M = 1.0
 
 
 def hard_margin(params: PlanningParams) -> float:
-    """The margin every sample keeps outside an envelope, as in `core.leg_planner`: it covers
+    """The margin every sample keeps outside an envelope, as in `core.leg.planner`: it covers
     the chord between samples `sample_step_m` apart."""
     return 0.5 + 0.25 * params.sample_step_m
 

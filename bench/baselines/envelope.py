@@ -29,11 +29,11 @@ from bench.baselines.common import (
     hard_margin,
     judge,
 )
+from core.airspace.obstacles import ObstacleIndex
 from core.energy import path_energy_wh
-from core.leg_planner import plan_leg
+from core.leg.planner import plan_leg
+from core.leg.visibility import shortest_level_path
 from core.model import FloatArray, LegResult, PlanningParams, Vehicle
-from core.obstacles import ObstacleIndex
-from core.visibility import shortest_level_path
 
 REFERENCE_STEP_M = 5.0
 REFERENCE_MARGINS = (0.3, 0.8, 1.6)

@@ -29,8 +29,8 @@ from collections.abc import Sequence
 import numpy as np
 
 from bench.baselines.common import TOP_MARGIN_M, climb_slope, hard_margin, samples_clear
+from core.airspace.obstacles import ObstacleIndex
 from core.model import FloatArray, PlanningParams, Vehicle
-from core.obstacles import ObstacleIndex
 
 CHECK_SPACING_M = 2.0
 """Distance between OMPL's motion-validation checks; the validity checker's margin is raised

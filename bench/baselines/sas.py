@@ -29,9 +29,9 @@ from bench.baselines.common import (
     point_free,
     segment_free,
 )
+from core.airspace.obstacles import ObstacleIndex
 from core.energy import energy_rates
 from core.model import FloatArray, PlanningParams, Vehicle
-from core.obstacles import ObstacleIndex
 
 STEP_M = 20.0
 LEVEL_STEP_M = 10.0

@@ -9,7 +9,7 @@
    at every stop. Each round plans at least one new leg or drops a customer, so it ends.
 4. Customers whose legs cannot be planned (inside a building's safety zone, blocked) or that
    no route reaches are reported with a reason, and the rest is planned.
-The leg planner is injectable (default: core.leg_planner.plan_leg) so that this layer never
+The leg planner is injectable (default: core.leg.planner.plan_leg) so that this layer never
 needs to know what a building is, and tests can fly fake legs.
 """
 
@@ -22,8 +22,9 @@ from dataclasses import replace
 
 import numpy as np
 
+from core.airspace.obstacles import ObstacleIndex
 from core.energy import path_energy_wh
-from core.leg_planner import plan_leg
+from core.leg.planner import plan_leg
 from core.model import (
     FailureReason,
     LegFailure,
@@ -32,7 +33,6 @@ from core.model import (
     PlanningTimeoutError,
     Vehicle,
 )
-from core.obstacles import ObstacleIndex
 from core.routing.charging import insert_stations
 from core.routing.engine import solve, split_feasible
 from core.routing.estimate import estimate_matrices

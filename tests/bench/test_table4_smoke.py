@@ -14,9 +14,9 @@ pytest.importorskip("ompl")
 
 from bench import table4
 from bench.baselines import judge
+from bench.scenarios import table3_instance
+from core.airspace.obstacles import ObstacleIndex
 from core.model import PlanningParams, Vehicle
-from core.obstacles import ObstacleIndex
-from core.scenarios import table3_instance
 
 
 def test_quick_run_writes_verified_rows(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:

@@ -8,7 +8,7 @@ import pytest
 
 from app.cities.cache import CityModel, CityModelCache, IndexBuilding
 from app.cities.projection import LocalProjection
-from core.obstacles import ObstacleIndex
+from core.airspace.obstacles import ObstacleIndex
 
 PROJECTION = LocalProjection(24.9, 60.1)
 

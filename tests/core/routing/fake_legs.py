@@ -1,4 +1,4 @@
-"""A stand-in for core.leg_planner.plan_leg: circular "buildings", detours that cost more
+"""A stand-in for core.leg.planner.plan_leg: circular "buildings", detours that cost more
 than the straight-line estimate, energies from core.energy on the leg's own samples."""
 
 from __future__ import annotations

@@ -11,9 +11,9 @@ from __future__ import annotations
 
 from shapely.geometry import box
 
+from core.airspace.obstacles import ObstacleIndex
 from core.energy import path_energy_wh
 from core.model import Building, PlanningParams, Vehicle
-from core.obstacles import ObstacleIndex
 from core.routing import ChargingStation, Customer, DeliveryJob, RoutingOptions, plan_deliveries
 
 

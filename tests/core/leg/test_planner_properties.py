@@ -10,10 +10,10 @@ import numpy as np
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from core.leg_planner import plan_leg
+from bench.scenarios import Environment, generate_environment
+from core.airspace.obstacles import ObstacleIndex
+from core.leg.planner import plan_leg
 from core.model import LegFailure, LegResult, PlanningParams, Vehicle
-from core.obstacles import ObstacleIndex
-from core.scenarios import Environment, generate_environment
 from core.verify import verify_path, violations
 
 SCENES = settings(

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import json
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -20,8 +19,9 @@ from hypothesis import strategies as st
 from shapely import affinity
 from shapely.geometry import MultiPolygon, Polygon
 
-from core.envelope import Envelope, fit_envelope, fit_envelopes
+from core.airspace.envelope import Envelope, fit_envelope, fit_envelopes
 from core.model import Building
+from tests.support.cities import SHARED_DATA
 
 
 def _ellipse_ring(e: Envelope, count: int = 8192) -> np.ndarray:
@@ -291,12 +291,7 @@ def test_batch_larger_than_a_chunk() -> None:
 
 # --- real city --------------------------------------------------------------------------------
 
-TOKYO = (
-    Path(__file__).resolve().parents[2].parent
-    / "shared"
-    / "data"
-    / "tokyo-marunouchi-buildings.geojson"
-)
+TOKYO = SHARED_DATA / "tokyo-marunouchi-buildings.geojson"
 
 
 def _tokyo_footprints() -> list[Polygon | MultiPolygon]:

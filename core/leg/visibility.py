@@ -17,8 +17,8 @@ from collections.abc import Callable
 
 import numpy as np
 
-from core.obstacles import EnvelopeLayer
-from core.waypoints import Ellipse, ellipse_polygon
+from core.airspace.obstacles import EnvelopeLayer
+from core.leg.waypoints import Ellipse, ellipse_polygon
 
 Point2 = tuple[float, float]
 

@@ -3,7 +3,7 @@
 1. Refuse what cannot be planned: a start or goal inside a safety zone or above the ceiling.
 2. Take-off: a vertical take-off vehicle climbs straight up to cruise altitude (and descends
    straight down at the goal); a fixed-wing one climbs within its pitch limit on the way.
-3. Search waypoints on straight segments around the envelopes (`core.leg_search`).
+3. Search waypoints on straight segments around the envelopes (`core.leg.search`).
 4. Make the waypoint polyline flyable with 3D Dubins paths between consecutive waypoints, with
    headings and flight-path angles from eqs. 7-9 (taken, at interior waypoints, along the
    bisector of the incoming and outgoing directions so that the turns round the corner outside
@@ -24,9 +24,10 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from core.airspace.obstacles import EnvelopeLayer, ObstacleIndex
 from core.dubins import dubins_path_3d
 from core.energy import energy_rates, path_energy_wh, path_length_m
-from core.leg_search import (
+from core.leg.search import (
     SLOPE_USE,
     TANGENT_CLEARANCE_M,
     LegSearch,
@@ -36,6 +37,7 @@ from core.leg_search import (
     SearchResult,
     SearchSettings,
 )
+from core.leg.visibility import shortest_level_path
 from core.model import (
     Configuration,
     Decision,
@@ -47,9 +49,7 @@ from core.model import (
     UnsafePathError,
     Vehicle,
 )
-from core.obstacles import EnvelopeLayer, ObstacleIndex
 from core.verify import verify_path, violations
-from core.visibility import shortest_level_path
 
 VERIFY_SLACK_M = 0.2
 """Extra distance a start or goal must keep beyond r, so that the verifier's conservative

@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 from shapely.geometry import Point, Polygon, box
 
+from core.airspace.obstacles import ObstacleIndex
 from core.energy import path_energy_wh
-from core.leg_planner import plan_leg
+from core.leg.planner import plan_leg
 from core.model import Building, FailureReason, LegFailure, LegResult, PlanningParams, Vehicle
-from core.obstacles import ObstacleIndex
 from core.verify import verify_path, violations
 
 PARAMS = PlanningParams(

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 import shapely
 
-from core.leg_planner import plan_leg
+from core.airspace.obstacles import ObstacleIndex
+from core.leg.planner import plan_leg
 from core.model import LegResult, PlanningParams, Vehicle
-from core.obstacles import ObstacleIndex
 from core.verify import verify_path, violations
 from tests.support.cities import load_buildings
 

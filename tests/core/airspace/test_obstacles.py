@@ -10,8 +10,8 @@ from hypothesis import strategies as st
 from shapely import affinity
 from shapely.geometry import Point, box
 
+from core.airspace.obstacles import ObstacleIndex
 from core.model import Building
-from core.obstacles import ObstacleIndex
 
 CHECKS = settings(max_examples=60, deadline=None, derandomize=True)
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import shapely
 
-from core.scenarios import (
+from bench.scenarios import (
     HEIGHT_RANGE_M,
     MIN_GAP_M,
     TABLE3,

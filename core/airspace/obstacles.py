@@ -27,7 +27,7 @@ import shapely
 from shapely.geometry import MultiPolygon, Polygon
 from shapely.geometry.base import BaseGeometry
 
-from core.envelope import Envelope, fit_envelopes
+from core.airspace.envelope import Envelope, fit_envelopes
 from core.model import Building, FloatArray
 from core.verify import PrismSet
 

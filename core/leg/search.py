@@ -11,7 +11,7 @@ loop is (where we are, the pending stack), so the loop is a search over those st
   straight polyline through the pending targets, so it returns the cheapest of the candidate
   paths the paper's waypoints can make, not merely the first one found.
 
-Segments are straight here; `core.leg_planner` turns the waypoints into a flyable 3D Dubins path
+Segments are straight here; `core.leg.planner` turns the waypoints into a flyable 3D Dubins path
 and checks it again. Envelopes are grown by a search margin so that the rounding of corners by
 the Dubins turns stays outside the real envelope. Each edge changes height only near one end
 (climbing just before a fly-over point, descending just before a lower target), at a slope
@@ -31,16 +31,16 @@ from typing import Any
 import shapely
 import shapely.geometry.polygon
 
+from core.airspace.obstacles import EnvelopeLayer, SegmentConflict
 from core.energy import energy_rates
-from core.model import Decision, FailureReason, Vehicle
-from core.obstacles import EnvelopeLayer, SegmentConflict
-from core.waypoints import (
+from core.leg.waypoints import (
     Ellipse,
     ellipse_polygon,
     fly_around_points,
     line_crossing,
     polygon_fly_around,
 )
+from core.model import Decision, FailureReason, Vehicle
 
 Point3 = tuple[float, float, float]
 

@@ -1,0 +1,1 @@
+"""How one leg is flown: from a start to a goal among the buildings, safe and flyable."""
