@@ -20,7 +20,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from core.airspace.obstacles import EnvelopeLayer, ObstacleIndex
-from core.leg.planner import flyable_samples
+from core.leg.flyable import flyable_samples
 from core.model import FloatArray, PlanningParams, Vehicle
 from core.verify import verify_path, violations
 

@@ -1,0 +1,164 @@
+"""Waypoints to a flyable path: 3D Dubins paths through them, sampled finely, and the finished,
+verified leg.
+
+Poses at the waypoints follow eqs. 7-9 (headings along the bisector of the incoming and
+outgoing directions, so that turns round a corner outside the obstacle). The polyline through
+the samples is what the client flies, so it is sampled against the turning radii and keeps a
+little headroom on the limits (`PITCH_HEADROOM`, `VERTICAL_RADIUS_HEADROOM`,
+`SAMPLES_PER_RADIUS`); every finished leg passes the independent verifier.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Sequence
+from dataclasses import replace
+
+import numpy as np
+
+from core.airspace.obstacles import EnvelopeLayer, ObstacleIndex
+from core.dubins import dubins_path_3d
+from core.energy import path_energy_wh, path_length_m
+from core.leg.search import Point3
+from core.model import (
+    Configuration,
+    Decision,
+    FloatArray,
+    LegResult,
+    PlanningParams,
+    UnsafePathError,
+    Vehicle,
+)
+from core.verify import verify_path, violations
+
+PITCH_HEADROOM = 0.98
+VERTICAL_RADIUS_HEADROOM = 1.03
+SAMPLES_PER_RADIUS = 0.25
+"""Flyable paths use 98 % of the pitch limits and 103 % of the vertical radius, sampled at most
+a quarter of the smaller turning radius apart: the polyline's chords then stay within the
+vehicle's limits as the verifier measures them."""
+
+
+def vertical_samples(x: float, y: float, z0: float, z1: float, step: float) -> FloatArray:
+    n = max(1, math.ceil(abs(z1 - z0) / step))
+    z = np.linspace(z0, z1, n + 1)
+    return np.column_stack([np.full(n + 1, x), np.full(n + 1, y), z])
+
+
+def configurations(points: Sequence[Point3], vehicle: Vehicle) -> list[Configuration]:
+    """Poses at the waypoints: heading and pitch of the incoming direction at the end, of the
+    outgoing one at the start, and of the bisector in between (eqs. 7-9 on unit vectors)."""
+    poses = []
+    climb = PITCH_HEADROOM * vehicle.max_climb_rad
+    descent = PITCH_HEADROOM * vehicle.max_descent_rad
+    count = len(points)
+    headings = [
+        math.atan2(b[1] - a[1], b[0] - a[0])
+        for a, b in itertools.pairwise(points)
+        if math.hypot(b[0] - a[0], b[1] - a[1]) > 1e-9
+    ]
+    for i, p in enumerate(points):
+        vectors = []
+        if i > 0:
+            vectors.append(np.subtract(p, points[i - 1]))
+        if i < count - 1:
+            vectors.append(np.subtract(points[i + 1], p))
+        units = [v / np.linalg.norm(v) for v in vectors if np.linalg.norm(v) > 1e-9]
+        direction = np.sum(units, axis=0) if units else np.array([1.0, 0.0, 0.0])
+        # Next to a level segment the pose is level too: the climb or descent then rounds off
+        # before the level part instead of overshooting it (a fly-over would rise above its
+        # height, possibly past the ceiling).
+        if any(abs(v[2]) < 1e-9 * max(1.0, float(np.linalg.norm(v))) for v in vectors):
+            direction = np.array([direction[0], direction[1], 0.0])
+        horizontal = math.hypot(direction[0], direction[1])
+        if horizontal > 1e-9:
+            heading = math.atan2(direction[1], direction[0])
+        else:
+            # A vertical step (a fixed-wing helix climb or descent): face the way it goes on.
+            heading = headings[0] if i == 0 or not headings else headings[-1]
+        pitch = math.atan2(direction[2], horizontal)
+        poses.append(Configuration(p[0], p[1], p[2], heading, min(max(pitch, -descent), climb)))
+    return poses
+
+
+def flyable_samples(
+    points: Sequence[Point3],
+    vehicle: Vehicle,
+    step: float,
+    *,
+    start_turn: float = 0.0,
+    end_turn: float = 0.0,
+) -> tuple[FloatArray, tuple[Configuration, ...]] | None:
+    """Samples (at most `step` apart) of the 3D Dubins path through distinct waypoints, and
+    the poses used at them; None where a Dubins path is missing. `start_turn` and `end_turn`
+    turn the heading at the first and last pose (radians), for helices over an end point.
+    Shared with the benchmark's baselines, so that every planner is made flyable the same
+    way."""
+    poses = configurations(points, vehicle)
+    if start_turn:
+        poses[0] = replace(poses[0], heading_rad=poses[0].heading_rad + start_turn)
+    if end_turn:
+        poses[-1] = replace(poses[-1], heading_rad=poses[-1].heading_rad + end_turn)
+    # What the client flies is the polyline through the samples, and a chord across a turn
+    # reads steeper and bends harder in pitch than the arc it cuts: sample finely against the
+    # radii and keep a little headroom on the limits, so the polyline itself stays within them.
+    step = min(
+        step, SAMPLES_PER_RADIUS * min(vehicle.min_turn_radius_m, vehicle.min_vertical_radius_m)
+    )
+    chunks = []
+    for a, b in itertools.pairwise(poses):
+        path = dubins_path_3d(
+            a,
+            b,
+            vehicle.min_turn_radius_m,
+            VERTICAL_RADIUS_HEADROOM * vehicle.min_vertical_radius_m,
+            PITCH_HEADROOM * vehicle.max_climb_rad,
+            PITCH_HEADROOM * vehicle.max_descent_rad,
+        )
+        if path is None:
+            return None
+        chunks.append(path.sample(step)[:-1])
+    chunks.append(np.asarray([[poses[-1].x, poses[-1].y, poses[-1].z]]))
+    return np.vstack(chunks), tuple(poses)
+
+
+def dedupe(points: Sequence[Point3]) -> list[Point3]:
+    kept = [points[0]]
+    for p in points[1:]:
+        if math.dist(p, kept[-1]) > 1e-6:
+            kept.append(p)
+    return kept
+
+
+def touches(layer: EnvelopeLayer, samples: FloatArray, hard: float, exempt: frozenset[int]) -> bool:
+    if layer.first_point_conflict(samples, hard, hard, skip=exempt) is not None:
+        return True
+    return bool(exempt) and layer.exact_samples_conflict(samples, exempt, hard) is not None
+
+
+def finish(
+    samples: FloatArray,
+    poses: tuple[Configuration, ...],
+    decisions: tuple[Decision, ...],
+    obstacles: ObstacleIndex,
+    vehicle: Vehicle,
+    params: PlanningParams,
+    payload_kg: float,
+) -> LegResult:
+    report = verify_path(samples, obstacles.prisms, vertical_ends=vehicle.vertical_takeoff)
+    broken = violations(report, vehicle, params)
+    if broken:
+        raise UnsafePathError("planned path failed verification: " + "; ".join(broken))
+    length = path_length_m(samples)
+    if not decisions:
+        decisions = (Decision("direct", None, "the straight path is clear"),)
+    return LegResult(
+        waypoints=poses,
+        samples=samples,
+        length_m=length,
+        energy_wh=path_energy_wh(samples, vehicle, payload_kg),
+        duration_s=length / vehicle.cruise_speed_mps,
+        decisions=decisions,
+        report=report,
+    )
