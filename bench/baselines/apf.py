@@ -28,6 +28,7 @@ from bench.baselines.common import (
     hard_margin,
     point_free,
 )
+from core.airspace.ellipse import unit_frame
 from core.airspace.obstacles import ObstacleIndex
 from core.model import FloatArray, PlanningParams, Vehicle
 
@@ -73,8 +74,7 @@ def apf(
             break
         force = to_goal / remaining
         dx, dy = p[0] - layer.cx, p[1] - layer.cy
-        u = (dx * layer.cos + dy * layer.sin) / ga
-        v = (-dx * layer.sin + dy * layer.cos) / gb
+        u, v = unit_frame(dx, dy, layer.cos, layer.sin, ga, gb)
         q = np.sqrt(u * u + v * v)
         d = np.maximum((q - 1.0) * gb, 0.5)
         near = (d < INFLUENCE_M) & (layer.top + top > p[2])

@@ -50,6 +50,7 @@ from typing import NamedTuple
 import numpy as np
 import shapely
 
+from core.airspace.ellipse import unit_frame
 from core.model import Building, FloatArray
 
 _SUPPORT_DIRECTIONS = 9
@@ -110,8 +111,7 @@ class Envelope:
         dx = np.asarray(x, dtype=float) - self.center_x_m
         dy = np.asarray(y, dtype=float) - self.center_y_m
         cos_a, sin_a = math.cos(self.angle_rad), math.sin(self.angle_rad)
-        u = (dx * cos_a + dy * sin_a) / self.semi_major_m
-        v = (dy * cos_a - dx * sin_a) / self.semi_minor_m
+        u, v = unit_frame(dx, dy, cos_a, sin_a, self.semi_major_m, self.semi_minor_m)
         result: FloatArray = u * u + v * v
         return result
 

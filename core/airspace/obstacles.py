@@ -27,6 +27,7 @@ import shapely
 from shapely.geometry import MultiPolygon, Polygon
 from shapely.geometry.base import BaseGeometry
 
+from core.airspace.ellipse import Ellipse, unit_frame
 from core.airspace.envelope import Envelope, fit_envelopes
 from core.model import Building, FloatArray
 from core.verify import PrismSet
@@ -182,6 +183,17 @@ class EnvelopeLayer:
     def __len__(self) -> int:
         return len(self.envelopes)
 
+    def ellipse(self, envelope: int, grow_m: float, extra_m: float = 0.0) -> Ellipse:
+        """The envelope's ellipse with both semi-axes grown by `grow_m` (then `extra_m`)."""
+        return Ellipse(
+            float(self.cx[envelope]),
+            float(self.cy[envelope]),
+            float(self.a[envelope]) + grow_m + extra_m,
+            float(self.b[envelope]) + grow_m + extra_m,
+            float(self.cos[envelope]),
+            float(self.sin[envelope]),
+        )
+
     # -- broad phase -------------------------------------------------------------------------
     def _grid_above(self, min_top_m: float) -> _Grid:
         """The grid of the envelopes whose top exceeds `min_top_m` (rounded down to a band):
@@ -217,13 +229,14 @@ class EnvelopeLayer:
         self, idx: np.ndarray, x: FloatArray, y: FloatArray, grow_m: float
     ) -> tuple[FloatArray, FloatArray]:
         """Coordinates of points in each envelope's unit-circle frame: shape (len(idx), N)."""
-        dx = x[None, :] - self.cx[idx, None]
-        dy = y[None, :] - self.cy[idx, None]
-        c = self.cos[idx, None]
-        s = self.sin[idx, None]
-        u = (dx * c + dy * s) / (self.a[idx, None] + grow_m)
-        v = (-dx * s + dy * c) / (self.b[idx, None] + grow_m)
-        return u, v
+        return unit_frame(
+            x[None, :] - self.cx[idx, None],
+            y[None, :] - self.cy[idx, None],
+            self.cos[idx, None],
+            self.sin[idx, None],
+            self.a[idx, None] + grow_m,
+            self.b[idx, None] + grow_m,
+        )
 
     def first_segment_conflict(
         self,
@@ -269,11 +282,10 @@ class EnvelopeLayer:
             # The segment in the ellipse's unit-circle frame: |o + t d| < 1 inside.
             c, s_ = self._cos_list[i], self._sin_list[i]
             ga, gb = self._a_list[i] + grow_m, self._b_list[i] + grow_m
-            ox, oy = x0 - self._cx_list[i], y0 - self._cy_list[i]
-            ou, ov = (ox * c + oy * s_) / ga, (-ox * s_ + oy * c) / gb
-            ex, ey = x1 - self._cx_list[i], y1 - self._cy_list[i]
-            du = (ex * c + ey * s_) / ga - ou
-            dv = (-ex * s_ + ey * c) / gb - ov
+            cx, cy = self._cx_list[i], self._cy_list[i]
+            ou, ov = unit_frame(x0 - cx, y0 - cy, c, s_, ga, gb)
+            eu, ev = unit_frame(x1 - cx, y1 - cy, c, s_, ga, gb)
+            du, dv = eu - ou, ev - ov
             qa = du * du + dv * dv
             qc = ou * ou + ov * ov - 1.0
             if qa < 1e-18:
@@ -360,11 +372,14 @@ class EnvelopeLayer:
         if skipped:
             keep = np.array([int(e) not in skipped for e in env_idx], dtype=bool)
             sample_idx, env_idx = sample_idx[keep], env_idx[keep]
-        dx = samples[sample_idx, 0] - self.cx[env_idx]
-        dy = samples[sample_idx, 1] - self.cy[env_idx]
-        c, s_ = self.cos[env_idx], self.sin[env_idx]
-        u = (dx * c + dy * s_) / (self.a[env_idx] + grow_m)
-        v = (-dx * s_ + dy * c) / (self.b[env_idx] + grow_m)
+        u, v = unit_frame(
+            samples[sample_idx, 0] - self.cx[env_idx],
+            samples[sample_idx, 1] - self.cy[env_idx],
+            self.cos[env_idx],
+            self.sin[env_idx],
+            self.a[env_idx] + grow_m,
+            self.b[env_idx] + grow_m,
+        )
         inside = (u * u + v * v < 1.0) & (samples[sample_idx, 2] < self.top[env_idx] + grow_top_m)
         if not inside.any():
             return None
@@ -387,10 +402,14 @@ class EnvelopeLayer:
         for i in found:
             if z >= self._top_list[i] + grow_top_m:
                 continue
-            c, s_ = self._cos_list[i], self._sin_list[i]
-            dx, dy = x - self._cx_list[i], y - self._cy_list[i]
-            u = (dx * c + dy * s_) / (self._a_list[i] + grow_m)
-            v = (-dx * s_ + dy * c) / (self._b_list[i] + grow_m)
+            u, v = unit_frame(
+                x - self._cx_list[i],
+                y - self._cy_list[i],
+                self._cos_list[i],
+                self._sin_list[i],
+                self._a_list[i] + grow_m,
+                self._b_list[i] + grow_m,
+            )
             if u * u + v * v < 1.0:
                 inside.append(i)
         return inside

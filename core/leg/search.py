@@ -31,10 +31,10 @@ from typing import Any
 import shapely
 import shapely.geometry.polygon
 
+from core.airspace.ellipse import Ellipse
 from core.airspace.obstacles import EnvelopeLayer, SegmentConflict
 from core.energy import energy_rates
 from core.leg.waypoints import (
-    Ellipse,
     ellipse_polygon,
     fly_around_points,
     line_crossing,
@@ -276,15 +276,7 @@ class LegSearch:
 
     # -- candidates (paper 4.2.3) ------------------------------------------------------------
     def _ellipse(self, envelope: int, grow: float) -> Ellipse:
-        layer = self.layer
-        return Ellipse(
-            float(layer.cx[envelope]),
-            float(layer.cy[envelope]),
-            float(layer.a[envelope]) + grow,
-            float(layer.b[envelope]) + grow,
-            float(layer.cos[envelope]),
-            float(layer.sin[envelope]),
-        )
+        return self.layer.ellipse(envelope, grow)
 
     def _grow_outside(self, envelope: int, *points: Point3) -> float | None:
         """The search margin for this envelope, shrunk (down to the hard margin) until every

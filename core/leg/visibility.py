@@ -18,7 +18,7 @@ from collections.abc import Callable
 import numpy as np
 
 from core.airspace.obstacles import EnvelopeLayer
-from core.leg.waypoints import Ellipse, ellipse_polygon
+from core.leg.waypoints import ellipse_polygon
 
 Point2 = tuple[float, float]
 
@@ -199,15 +199,7 @@ def _nodes(
     for e in np.flatnonzero(near).tolist():
         if e in skip:
             continue
-        ellipse = Ellipse(
-            float(layer.cx[e]),
-            float(layer.cy[e]),
-            float(layer.a[e]) + grow_m + clearance_m,
-            float(layer.b[e]) + grow_m + clearance_m,
-            float(layer.cos[e]),
-            float(layer.sin[e]),
-        )
-        for corner in ellipse_polygon(ellipse, POLYGON_SIDES):
+        for corner in ellipse_polygon(layer.ellipse(e, grow_m, clearance_m), POLYGON_SIDES):
             if not layer.containing((*corner, altitude_m), hard_grow_m, top_margin_m):
                 nodes.append(corner)
     return nodes

@@ -1,39 +1,15 @@
 """Fly-around and fly-over waypoints (paper 4.2.3): the geometry, nothing about search.
 
-All ellipse work happens in the ellipse's own unit-circle frame: the affine map that turns the
-ellipse into the unit circle keeps lines, tangency and intersections, so tangents from a point,
-and the corner where the origin tangent meets the end tangent, are closed-form there.
+All ellipse work happens in the ellipse's own unit-circle frame (`core.airspace.ellipse`): there
+tangents from a point, and the corner where the origin tangent meets the end tangent, are
+closed-form.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
-
-@dataclass(frozen=True)
-class Ellipse:
-    """An ellipse in the plane: centre, semi-axes (grown by whatever margin the caller wants)
-    and the direction (cos, sin) of the first axis."""
-
-    cx: float
-    cy: float
-    a: float
-    b: float
-    cos: float
-    sin: float
-
-    def to_unit(self, x: float, y: float) -> tuple[float, float]:
-        dx, dy = x - self.cx, y - self.cy
-        return ((dx * self.cos + dy * self.sin) / self.a, (-dx * self.sin + dy * self.cos) / self.b)
-
-    def from_unit(self, u: float, v: float) -> tuple[float, float]:
-        du, dv = u * self.a, v * self.b
-        return (self.cx + du * self.cos - dv * self.sin, self.cy + du * self.sin + dv * self.cos)
-
-    def contains(self, x: float, y: float) -> bool:
-        u, v = self.to_unit(x, y)
-        return u * u + v * v < 1.0
+from core.airspace.ellipse import Ellipse
 
 
 def _tangent_angles(u: float, v: float) -> tuple[float, float] | None:
