@@ -20,14 +20,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from bench.baselines.common import (
-    TOP_MARGIN_M,
-    Point3,
-    air_ends,
-    finish,
-    hard_margin,
-    point_free,
-)
+from bench.baselines.common import Point3, air_ends, finish, search_checker
+from core.airspace.checker import hard_margin_m
 from core.airspace.ellipse import unit_frame
 from core.airspace.obstacles import ObstacleIndex
 from core.model import FloatArray, PlanningParams, Vehicle
@@ -54,10 +48,11 @@ def apf(
     """Follow the field from the climb-out point to the glide point; smooth the trace."""
     deadline = time.perf_counter() + budget_s
     layer = index.layer(params.safety_distance_m)
-    hard = hard_margin(params)
+    hard = hard_margin_m(params.sample_step_m)
     grow = hard + MARGIN_FACTOR * vehicle.min_turn_radius_m
-    top = hard + TOP_MARGIN_M
-    a, b = air_ends(start, goal, params.cruise_altitude_m, vehicle, layer, grow, top)
+    checker = search_checker(layer, params, grow)
+    top = checker.margins.top_m
+    a, b = air_ends(start, goal, params.cruise_altitude_m, vehicle, checker)
     rng = np.random.default_rng(0)
     p = np.array(a, dtype=float)
     target = np.array(b[:2], dtype=float)
@@ -90,7 +85,7 @@ def apf(
         direction = force / norm if norm > 1e-9 else rng.normal(size=2)
         candidate = p.copy()
         candidate[:2] += STEP_M * direction / max(np.linalg.norm(direction), 1e-12)
-        if not point_free(layer, candidate, grow, top):
+        if not checker.point_clear(candidate):
             candidate = p.copy()  # pushed into an envelope: treat as a stall
         stalled = (
             len(distances) > STALL_WINDOW
@@ -104,7 +99,7 @@ def apf(
                 side = np.array([-to_goal[1], to_goal[0]]) / remaining
                 candidate = p.copy()
                 candidate[:2] += STEP_M * side * rng.choice((-1.0, 1.0))
-            if not point_free(layer, candidate, grow, top):
+            if not checker.point_clear(candidate):
                 continue
             distances = distances[-1:]  # a fresh window after an escape
         p = candidate

@@ -9,7 +9,10 @@ produce a path returns None; a path that fails `judge` is a failure too.
 Airspace rule shared by the baselines: between take-off and landing they fly in the band from
 the cruise altitude to the ceiling, as 3DE-PP does (the paper's "constraints of cruise
 altitude"). Without it a baseline could undercut every envelope-based planner by flying low
-among the buildings, which is not the problem the paper poses.
+among the buildings, which is not the problem the paper poses. Whether a point or a segment is
+clear they ask the planner's own airspace checker (`core.airspace.checker`): their search keeps
+its margin everywhere (`search_checker`), their flown samples the hard margin
+(`flight_checker`), as ours do.
 """
 
 from __future__ import annotations
@@ -19,6 +22,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
+from core.airspace.checker import OVER_TOP_M, AirspaceChecker, Margins, hard_margin_m
 from core.airspace.obstacles import EnvelopeLayer, ObstacleIndex
 from core.leg.flyable import flyable_samples
 from core.model import FloatArray, PlanningParams, Vehicle
@@ -32,18 +36,26 @@ Planner = Callable[
 ]
 """planner(start, goal, index, vehicle, params, budget_s) -> (N, 3) samples or None."""
 
+PULL_LOOKAHEAD = 200
+"""How many points ahead the string pulling of a baseline's path looks."""
+
 CLIMB_FRACTION = 0.9
 """Baselines climb out and glide in on straight slopes at this share of the pitch limit: the
 vertical Dubins arcs at either end of a slope need a little room below the limit."""
 
-TOP_MARGIN_M = 1.0
-"""Extra height over an envelope's top (on top of the hard margin) a path must keep."""
+
+def search_checker(layer: EnvelopeLayer, params: PlanningParams, grow_m: float) -> AirspaceChecker:
+    """What a baseline's search keeps: `grow_m` from every envelope, its waypoints too (no
+    relaxation near a segment's ends: the hard margin is `grow_m` as well), the hard margin
+    plus `OVER_TOP_M` over the tops."""
+    hard = hard_margin_m(params.sample_step_m)
+    return AirspaceChecker(layer, Margins(grow_m, grow_m, hard + OVER_TOP_M), params.max_altitude_m)
 
 
-def hard_margin(params: PlanningParams) -> float:
-    """The margin every sample keeps outside an envelope, as in `core.leg.planner`: it covers
-    the chord between samples `sample_step_m` apart."""
-    return 0.5 + 0.25 * params.sample_step_m
+def flight_checker(layer: EnvelopeLayer, params: PlanningParams) -> AirspaceChecker:
+    """What a baseline's flown samples keep: the hard margin, as ours."""
+    hard = hard_margin_m(params.sample_step_m)
+    return AirspaceChecker(layer, Margins(hard, hard, hard + OVER_TOP_M), params.max_altitude_m)
 
 
 def climb_slope(vehicle: Vehicle) -> float:
@@ -56,15 +68,13 @@ def air_ends(
     goal: Sequence[float],
     altitude_m: float,
     vehicle: Vehicle,
-    layer: EnvelopeLayer | None = None,
-    grow_m: float = 0.0,
-    top_m: float = 0.0,
+    checker: AirspaceChecker | None = None,
 ) -> tuple[Point3, Point3]:
     """Where a straight climb from `start` towards `goal` reaches `altitude_m`, and where the
-    straight glide to `goal` must begin. Baselines plan between these two points. When `layer`
-    is given and a slope would cross an envelope (grown by `grow_m`), that end climbs (or
-    descends) in a helix over its own point instead, as a fixed-wing aircraft with no room
-    would; the Dubins fit then turns the vertical step into loops."""
+    straight glide to `goal` must begin. Baselines plan between these two points. When a
+    `checker` is given and it finds a slope not clear, that end climbs (or descends) in a helix
+    over its own point instead, as a fixed-wing aircraft with no room would; the Dubins fit
+    then turns the vertical step into loops."""
     sx, sy, sz = (float(v) for v in start[:3])
     gx, gy, gz = (float(v) for v in goal[:3])
     d = math.hypot(gx - sx, gy - sy)
@@ -74,57 +84,12 @@ def air_ends(
     run_down = max(altitude_m - gz, 0.0) / slope
     a = (sx + ux * run_up, sy + uy * run_up, altitude_m)
     b = (gx - ux * run_down, gy - uy * run_down, altitude_m)
-    if layer is not None:
-        if not (
-            point_free(layer, a, grow_m, top_m)
-            and segment_free(layer, (sx, sy, sz), a, grow_m, top_m)
-        ):
+    if checker is not None:
+        if not (checker.point_clear(a) and checker.segment_clear((sx, sy, sz), a)):
             a = (sx, sy, altitude_m)
-        if not (
-            point_free(layer, b, grow_m, top_m)
-            and segment_free(layer, b, (gx, gy, gz), grow_m, top_m)
-        ):
+        if not (checker.point_clear(b) and checker.segment_clear(b, (gx, gy, gz))):
             b = (gx, gy, altitude_m)
     return a, b
-
-
-def segment_free(
-    layer: EnvelopeLayer, p0: Sequence[float], p1: Sequence[float], grow_m: float, top_m: float
-) -> bool:
-    """True when the straight 3D segment enters no envelope grown by `grow_m` (tops by
-    `top_m`)."""
-    return layer.first_segment_conflict(p0, p1, grow_m, top_m) is None
-
-
-def point_free(layer: EnvelopeLayer, p: Sequence[float], grow_m: float, top_m: float) -> bool:
-    return not layer.containing(p, grow_m, top_m)
-
-
-def shortcut(
-    points: Sequence[Point3],
-    layer: EnvelopeLayer,
-    grow_m: float,
-    top_m: float,
-    lookahead: int = 200,
-) -> list[Point3]:
-    """Greedy string pulling: from each kept point jump to the farthest later point (within
-    `lookahead`) the straight segment reaches freely. A consecutive pair is always kept, so the
-    result is never worse than the input's own clearance. This is the usual post-processing of
-    grid and field planners; without it their 20 m zig-zags would not be flyable at R = 10 m."""
-    if len(points) <= 2:
-        return list(points)
-    kept = [points[0]]
-    i = 0
-    n = len(points)
-    while i < n - 1:
-        nxt = i + 1
-        for j in range(min(n - 1, i + lookahead), i + 1, -1):
-            if segment_free(layer, points[i], points[j], grow_m, top_m):
-                nxt = j
-                break
-        kept.append(points[nxt])
-        i = nxt
-    return kept
 
 
 def fly_through(points: Sequence[Point3], vehicle: Vehicle, step_m: float) -> FloatArray | None:
@@ -138,12 +103,6 @@ def fly_through(points: Sequence[Point3], vehicle: Vehicle, step_m: float) -> Fl
         return None
     flown = flyable_samples(kept, vehicle, step_m)
     return None if flown is None else flown[0]
-
-
-def samples_clear(layer: EnvelopeLayer, samples: FloatArray, params: PlanningParams) -> bool:
-    """The envelope check every baseline applies to its own samples before handing them back."""
-    hard = hard_margin(params)
-    return layer.first_point_conflict(samples, hard, hard) is None
 
 
 def judge(
@@ -169,16 +128,18 @@ def finish(
     params: PlanningParams,
     grows: Sequence[float],
 ) -> FloatArray | None:
-    """Make a raw cruise-band waypoint path flyable: shortcut it at each margin of `grows` in
-    turn, add the climb-out from `start` and the glide to `goal` (never shortcut: that would
-    leave the cruise band), fit Dubins paths, and keep the first result whose samples clear the
-    envelopes. Larger margins leave the Dubins rounding more room; if none works, None."""
-    top = hard_margin(params) + TOP_MARGIN_M
+    """Make a raw cruise-band waypoint path flyable: pull it taut (greedy string pulling,
+    looking `PULL_LOOKAHEAD` points ahead) at each margin of `grows` in turn, add the climb-out
+    from `start` and the glide to `goal` (never pulled: that would leave the cruise band), fit
+    Dubins paths, and keep the first result whose samples clear the envelopes. Larger margins
+    leave the Dubins rounding more room; if none works, None. Without the pulling, the 20 m
+    zig-zags of grid and field planners would not be flyable at R = 10 m."""
     s = (float(start[0]), float(start[1]), float(start[2]))
     g = (float(goal[0]), float(goal[1]), float(goal[2]))
+    flight = flight_checker(layer, params)
     for grow in grows:
-        pulled = shortcut(cruise, layer, grow, top)
+        pulled = search_checker(layer, params, grow).pull_taut(cruise, lookahead=PULL_LOOKAHEAD)
         samples = fly_through([s, *pulled, g], vehicle, params.sample_step_m)
-        if samples is not None and samples_clear(layer, samples, params):
+        if samples is not None and flight.samples_clear(samples):
             return samples
     return None

@@ -22,13 +22,8 @@ from dataclasses import replace
 
 import numpy as np
 
-from bench.baselines.common import (
-    TOP_MARGIN_M,
-    air_ends,
-    finish,
-    hard_margin,
-    judge,
-)
+from bench.baselines.common import air_ends, finish, judge, search_checker
+from core.airspace.checker import OVER_TOP_M, AirspaceChecker, Margins, hard_margin_m
 from core.airspace.obstacles import ObstacleIndex
 from core.energy import path_energy_wh
 from core.leg.planner import plan_leg
@@ -103,8 +98,8 @@ def _level_candidates(
 ) -> list[FloatArray]:
     """Flyable, envelope-clear level paths at each altitude and margin."""
     layer = index.layer(params.safety_distance_m)
-    hard = hard_margin(params)
-    top = hard + TOP_MARGIN_M
+    hard = hard_margin_m(params.sample_step_m)
+    top = hard + OVER_TOP_M
     found: list[FloatArray] = []
     altitudes = np.arange(params.cruise_altitude_m, params.max_altitude_m + 1e-9, REFERENCE_STEP_M)
     for altitude in altitudes.tolist():
@@ -112,18 +107,10 @@ def _level_candidates(
             if time.perf_counter() > deadline:
                 return found
             grow = hard + factor * vehicle.min_turn_radius_m
-            a, b = air_ends(start, goal, altitude, vehicle, layer, grow, top)
+            a, b = air_ends(start, goal, altitude, vehicle, search_checker(layer, params, grow))
+            level_checker = AirspaceChecker(layer, Margins(grow, hard, top), params.max_altitude_m)
             path = shortest_level_path(
-                layer,
-                (a[0], a[1]),
-                (b[0], b[1]),
-                altitude,
-                grow,
-                hard,
-                top,
-                1.0,
-                frozenset(),
-                deadline,
+                level_checker, (a[0], a[1]), (b[0], b[1]), altitude, 1.0, deadline
             )
             if path is None:
                 continue

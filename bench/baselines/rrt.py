@@ -28,7 +28,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from bench.baselines.common import TOP_MARGIN_M, climb_slope, hard_margin, samples_clear
+from bench.baselines.common import climb_slope, flight_checker
+from core.airspace.checker import OVER_TOP_M, AirspaceChecker, Margins, hard_margin_m
 from core.airspace.obstacles import ObstacleIndex
 from core.model import FloatArray, PlanningParams, Vehicle
 
@@ -68,9 +69,10 @@ def _plan(
     if not HAVE_OMPL:
         return None
     layer = index.layer(params.safety_distance_m)
-    hard = hard_margin(params)
+    hard = hard_margin_m(params.sample_step_m)
     grow = hard + 0.5 * CHECK_SPACING_M
-    top = hard + TOP_MARGIN_M + 0.5 * CHECK_SPACING_M
+    top = hard + OVER_TOP_M + 0.5 * CHECK_SPACING_M
+    checker = AirspaceChecker(layer, Margins(grow, grow, top), params.max_altitude_m)
     pitch = min(vehicle.max_climb_rad, vehicle.max_descent_rad)  # Vana: symmetric only
     space = ob.VanaStateSpace(
         RADIUS_FACTOR * max(vehicle.min_turn_radius_m, vehicle.min_vertical_radius_m), pitch
@@ -98,7 +100,7 @@ def _plan(
         )
         if z < floor or z > params.max_altitude_m - hard:
             return False
-        return not layer.containing((x, y, z), grow, top)
+        return checker.point_clear((x, y, z))
 
     setup.setStateValidityChecker(valid)
     heading = math.atan2(gy - sy, gx - sx)
@@ -125,7 +127,7 @@ def _plan(
     path.interpolate(max(2, math.ceil(4 * path.length() / params.sample_step_m)))
     dense = np.array([(s[0], s[1], s[2]) for s in path.getStates()], dtype=float)
     samples = _resample(dense, 0.9 * params.sample_step_m)
-    return samples if samples_clear(layer, samples, params) else None
+    return samples if flight_checker(layer, params).samples_clear(samples) else None
 
 
 def _resample(points: FloatArray, step_m: float) -> FloatArray:

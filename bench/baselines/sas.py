@@ -20,15 +20,8 @@ import math
 import time
 from collections.abc import Sequence
 
-from bench.baselines.common import (
-    TOP_MARGIN_M,
-    Point3,
-    air_ends,
-    finish,
-    hard_margin,
-    point_free,
-    segment_free,
-)
+from bench.baselines.common import Point3, air_ends, finish, search_checker
+from core.airspace.checker import hard_margin_m
 from core.airspace.obstacles import ObstacleIndex
 from core.energy import energy_rates
 from core.model import FloatArray, PlanningParams, Vehicle
@@ -51,11 +44,11 @@ def sas(
     """Sparse A* over the lattice, smoothed; None when no path is found within the budget."""
     deadline = time.perf_counter() + budget_s
     layer = index.layer(params.safety_distance_m)
-    hard = hard_margin(params)
+    hard = hard_margin_m(params.sample_step_m)
     grow = hard + MARGIN_FACTOR * vehicle.min_turn_radius_m
-    top = hard + TOP_MARGIN_M
+    checker = search_checker(layer, params, grow)
     cruise, ceiling = params.cruise_altitude_m, params.max_altitude_m
-    a, b = air_ends(start, goal, cruise, vehicle, layer, grow, top)
+    a, b = air_ends(start, goal, cruise, vehicle, checker)
     rates = energy_rates(vehicle, 0.0)
     levels = max(0, math.floor((ceiling - cruise) / LEVEL_STEP_M + 1e-9))
     moves = [
@@ -89,7 +82,7 @@ def sas(
             continue
         i, j, k, heading = key
         p = position(i, j, k)
-        if math.hypot(b[0] - p[0], b[1] - p[1]) <= reach and segment_free(layer, p, b, grow, top):
+        if math.hypot(b[0] - p[0], b[1] - p[1]) <= reach and checker.segment_clear(p, b):
             goal_key = key
             break
         for turn in (-1, 0, 1):
@@ -104,7 +97,7 @@ def sas(
                 cost = g + rates.segment_wh(math.hypot(q[0] - p[0], q[1] - p[1]), q[2] - p[2])
                 if cost >= g_cost.get(nkey, math.inf):
                     continue
-                if not point_free(layer, q, grow, top) or not segment_free(layer, p, q, grow, top):
+                if not checker.point_clear(q) or not checker.segment_clear(p, q):
                     continue
                 g_cost[nkey] = cost
                 parent[nkey] = key

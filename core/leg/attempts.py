@@ -7,7 +7,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from core.airspace.obstacles import EnvelopeLayer
+from core.airspace.checker import AirspaceChecker
 from core.leg.search import SLOPE_USE
 from core.model import Vehicle
 
@@ -57,17 +57,15 @@ SLOPE_DIRECTIONS = 16
 
 
 def slope_fits(
-    layer: EnvelopeLayer,
+    checker: AirspaceChecker,
     point: Sequence[float],
     cruise_m: float,
     vehicle: Vehicle,
-    grow_m: float,
-    top_margin_m: float,
     *,
     climbing: bool,
 ) -> bool:
     """Whether a straight climb from `point` to cruise altitude (or a glide down to it) fits
-    in at least one of a few directions without entering a grown envelope."""
+    in at least one of a few directions, clear by `checker`."""
     rise = cruise_m - float(point[2])
     if rise <= 1e-6:
         return True
@@ -77,6 +75,6 @@ def slope_fits(
     for k in range(SLOPE_DIRECTIONS):
         angle = 2.0 * math.pi * k / SLOPE_DIRECTIONS
         far = (point[0] + run * math.cos(angle), point[1] + run * math.sin(angle), cruise_m)
-        if layer.first_segment_conflict(point, far, grow_m, top_margin_m) is None:
+        if checker.segment_clear(point, far):
             return True
     return False

@@ -17,7 +17,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from core.airspace.obstacles import EnvelopeLayer, ObstacleIndex
+from core.airspace.obstacles import ObstacleIndex
 from core.dubins import dubins_path_3d
 from core.energy import path_energy_wh, path_length_m
 from core.leg.search import Point3
@@ -129,12 +129,6 @@ def dedupe(points: Sequence[Point3]) -> list[Point3]:
         if math.dist(p, kept[-1]) > 1e-6:
             kept.append(p)
     return kept
-
-
-def touches(layer: EnvelopeLayer, samples: FloatArray, hard: float, exempt: frozenset[int]) -> bool:
-    if layer.first_point_conflict(samples, hard, hard, skip=exempt) is not None:
-        return True
-    return bool(exempt) and layer.exact_samples_conflict(samples, exempt, hard) is not None
 
 
 def finish(

@@ -23,17 +23,11 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from core.airspace.obstacles import EnvelopeLayer, ObstacleIndex
+from core.airspace.checker import OVER_TOP_M, AirspaceChecker, Margins, hard_margin_m
+from core.airspace.obstacles import ObstacleIndex
 from core.energy import energy_rates
 from core.leg.attempts import FIXED_WING_ATTEMPTS, VERTICAL_ATTEMPTS, slope_fits
-from core.leg.flyable import (
-    configurations,
-    dedupe,
-    finish,
-    flyable_samples,
-    touches,
-    vertical_samples,
-)
+from core.leg.flyable import configurations, dedupe, finish, flyable_samples, vertical_samples
 from core.leg.search import (
     TANGENT_CLEARANCE_M,
     LegSearch,
@@ -61,11 +55,6 @@ HELIX_HEADINGS = (0.0, math.pi / 2, math.pi, -math.pi / 2)
 SEARCH_EXPANSIONS = 1500
 FALLBACK_SHARE = 0.4
 """Share of the remaining budget each altitude of the visibility-graph fallback may use."""
-
-
-def _hard_margin(params: PlanningParams) -> float:
-    """How far outside an envelope every sample must stay: covers the chord between samples."""
-    return 0.5 + 0.25 * params.sample_step_m
 
 
 def _failure(
@@ -141,7 +130,7 @@ def plan_leg(
             payload_kg,
         )
     layer = obstacles.layer(r)
-    hard = _hard_margin(params)
+    hard = hard_margin_m(params.sample_step_m)
     cruise = params.cruise_altitude_m
     last: LegFailure | None = None
     attempts = VERTICAL_ATTEMPTS if vehicle.vertical_takeoff else FIXED_WING_ATTEMPTS
@@ -150,42 +139,39 @@ def plan_leg(
         # Searching for a climb-out or a glide-in where no straight slope fits in any
         # direction only wastes the budget: look first.
         margin = hard + 0.3 * vehicle.min_turn_radius_m
-        slopes["climb"] = slope_fits(layer, s, cruise, vehicle, margin, hard + 1.0, climbing=True)
-        slopes["glide"] = slope_fits(layer, g, cruise, vehicle, margin, hard + 1.0, climbing=False)
+        sloped = AirspaceChecker(
+            layer, Margins(margin, margin, hard + OVER_TOP_M), params.max_altitude_m
+        )
+        slopes["climb"] = slope_fits(sloped, s, cruise, vehicle, climbing=True)
+        slopes["glide"] = slope_fits(sloped, g, cruise, vehicle, climbing=False)
     for attempt in attempts:
         if attempt.order == strategy:
             continue  # the same search as an earlier attempt
         if not slopes.get(attempt.start, True) or not slopes.get(attempt.end, True):
             continue
-        grow = hard + attempt.factor * vehicle.min_turn_radius_m
+        margins = Margins.for_search(
+            params.sample_step_m, attempt.factor * vehicle.min_turn_radius_m
+        )
+        checker = AirspaceChecker.for_leg(layer, margins, params.max_altitude_m, s, g)
         node_start: Point3 = (
             (s[0], s[1], s[2]) if attempt.start == "climb" else (s[0], s[1], max(s[2], cruise))
         )
         search_goal = SearchGoal(g[0], g[1], g[2], column=attempt.column_goal)
-        exempt = frozenset(
-            layer.containing((s[0], s[1], 0.0), grow, hard)
-            + layer.containing((g[0], g[1], 0.0), grow, hard)
-        )
         settings = SearchSettings(
             vehicle=vehicle,
             payload_kg=payload_kg,
             cruise_altitude_m=cruise,
-            max_altitude_m=params.max_altitude_m,
-            grow_m=grow,
-            hard_grow_m=hard,
-            top_margin_m=hard + 1.0,
             allow_fly_over=params.allow_fly_over,
             strategy=attempt.order or strategy,
             deadline=deadline,
             max_expansions=attempt.expansions or SEARCH_EXPANSIONS,
         )
         found = LegSearch(
-            layer,
+            checker,
             obstacles.building_ids,
             node_start,
             search_goal,
             settings,
-            exempt=exempt,
             climb_over_start=attempt.over_start,
         ).run()
         if (
@@ -195,9 +181,7 @@ def plan_leg(
             and attempt.column_goal
         ):
             found = (
-                _level_fallback(
-                    layer, node_start, g, settings, exempt, climb_anywhere_over_start=True
-                )
+                _level_fallback(checker, node_start, g, settings, climb_anywhere_over_start=True)
                 or found
             )
         if isinstance(found, SearchFailure):
@@ -241,7 +225,7 @@ def plan_leg(
                 if len(flown) > 1
                 else (np.asarray([flown[0]]), tuple(configurations(flown, vehicle)))
             )
-            if candidate is not None and not touches(layer, candidate[0], hard, exempt):
+            if candidate is not None and checker.samples_clear(candidate[0]):
                 smoothed = candidate
                 break
         if smoothed is None:
@@ -271,11 +255,10 @@ def plan_leg(
 
 
 def _level_fallback(
-    layer: EnvelopeLayer,
+    checker: AirspaceChecker,
     start: Point3,
     goal: Sequence[float],
     settings: SearchSettings,
-    exempt: frozenset[int],
     climb_anywhere_over_start: bool,
 ) -> SearchResult | None:
     """The shortest level way round on the visibility graph of the envelopes, for when the
@@ -285,7 +268,7 @@ def _level_fallback(
     rates = energy_rates(settings.vehicle, settings.payload_kg)
     altitudes = [start[2]]
     if climb_anywhere_over_start:
-        high = settings.max_altitude_m - 1.0
+        high = checker.ceiling_m - 1.0
         if high > start[2] + 1.0:
             altitudes.insert(0, high)
     best: tuple[float, tuple[Point3, ...], float] | None = None
@@ -295,16 +278,7 @@ def _level_fallback(
         now = time.perf_counter()
         share = min(settings.deadline, now + FALLBACK_SHARE * (settings.deadline - now))
         path = shortest_level_path(
-            layer,
-            (start[0], start[1]),
-            (goal[0], goal[1]),
-            altitude,
-            settings.grow_m,
-            settings.hard_grow_m,
-            settings.top_margin_m,
-            TANGENT_CLEARANCE_M,
-            exempt,
-            share,
+            checker, (start[0], start[1]), (goal[0], goal[1]), altitude, TANGENT_CLEARANCE_M, share
         )
         if path is None:
             continue

@@ -31,8 +31,9 @@ from typing import Any
 import shapely
 import shapely.geometry.polygon
 
+from core.airspace.checker import AirspaceChecker
 from core.airspace.ellipse import Ellipse
-from core.airspace.obstacles import EnvelopeLayer, SegmentConflict
+from core.airspace.obstacles import SegmentConflict
 from core.energy import energy_rates
 from core.leg.waypoints import (
     ellipse_polygon,
@@ -59,18 +60,12 @@ MAX_PENDING = 16
 
 @dataclass(frozen=True)
 class SearchSettings:
-    """What the search needs to know about the vehicle, the airspace and its margins."""
+    """What the search needs to know about the vehicle, the flight and its limits (what is
+    clear, with which margins and under which ceiling, is the checker's)."""
 
     vehicle: Vehicle
     payload_kg: float
     cruise_altitude_m: float
-    max_altitude_m: float
-    grow_m: float
-    """How much the ellipses are grown for the search (safety margin plus corner margin)."""
-    hard_grow_m: float
-    """The smaller margin a waypoint itself must keep from every envelope."""
-    top_margin_m: float
-    """How far above an envelope's top a fly-over passes."""
     allow_fly_over: bool
     strategy: str
     deadline: float
@@ -121,21 +116,23 @@ class LegSearch:
 
     def __init__(
         self,
-        layer: EnvelopeLayer,
+        checker: AirspaceChecker,
         building_ids: Sequence[str],
         start: Point3,
         goal: SearchGoal,
         settings: SearchSettings,
         *,
-        exempt: frozenset[int],
         climb_over_start: bool,
     ) -> None:
-        self.layer = layer
+        self.checker = checker
+        self.margins = checker.margins
+        # Envelope geometry, to make waypoints from; whether anything is clear is asked of
+        # the checker only.
+        self.layer = checker.layer
         self.building_ids = building_ids
         self.start = start
         self.goal = goal
         self.s = settings
-        self.exempt = exempt
         self.climb_over_start = climb_over_start
         vehicle = settings.vehicle
         self.rates = energy_rates(vehicle, settings.payload_kg)
@@ -211,54 +208,20 @@ class LegSearch:
         return total
 
     def _first_conflict(self, points: Sequence[Point3]) -> tuple[SegmentConflict, float] | None:
-        """The first grown envelope the polyline enters, with the altitude where it enters
-        (exempt envelopes are checked against their exact zones instead)."""
+        """The first envelope the polyline enters (by the checker's segment rule), with the
+        altitude where it enters; exempt envelopes are the checker's `exempt_conflict`."""
         for p0, p1 in itertools.pairwise(points):
             key = (p0, p1)
             if key not in self._edge_cache:
-                self._edge_cache[key] = self._segment_conflict(p0, p1)
+                self._edge_cache[key] = self.checker.first_conflict(p0, p1)
             hit = self._edge_cache[key]
             if hit is not None:
                 return hit, p0[2] + hit.entry_t * (p1[2] - p0[2])
         return None
 
-    def _segment_conflict(self, p0: Point3, p1: Point3) -> SegmentConflict | None:
-        """First conflict of one straight segment. An envelope whose grown ellipse holds an end
-        of the segment (a waypoint made for a neighbour can sit in this one's margin) is held
-        to the smaller hard margin instead: leaving or reaching its margin is allowed, coming
-        closer than the hard margin is not."""
-        hits = self.layer.segment_conflicts(
-            p0, p1, self.s.grow_m, self.s.top_margin_m, skip=self.exempt
-        )
-        for hit in hits:
-            if hit.entry_t > 1e-9 and hit.exit_t < 1.0 - 1e-9:
-                return hit
-            if self.layer.segment_conflicts(
-                p0, p1, self.s.hard_grow_m, self.s.top_margin_m, only=(hit.envelope,)
-            ):
-                return hit
-        return None
-
-    def _exact_conflict(self, points: Sequence[Point3]) -> int | None:
-        """The exempt envelope (one that the start or goal lies inside, where tangents to the
-        ellipse cannot be drawn) whose exact safety zone the polyline enters, if any."""
-        for envelope in self.exempt:
-            for p0, p1 in itertools.pairwise(points):
-                if self.layer.exact_segment_conflict(p0, p1, (envelope,), self.s.hard_grow_m):
-                    return envelope
-        return None
-
     def _count_conflicts(self, points: Sequence[Point3]) -> tuple[int, set[int]]:
-        seen: set[int] = set()
-        for p0, p1 in itertools.pairwise(points):
-            for hit in self.layer.segment_conflicts(
-                p0, p1, self.s.grow_m, self.s.top_margin_m, skip=self.exempt
-            ):
-                seen.add(hit.envelope)
+        seen = self.checker.entered(points)
         return len(seen), seen
-
-    def _point_is_free(self, point: Point3) -> bool:
-        return not self.layer.containing(point, self.s.hard_grow_m, self.s.top_margin_m)
 
     def _heuristic(self, position: Point3, pending: tuple[Point3 | None, ...]) -> float:
         points = [position]
@@ -281,7 +244,7 @@ class LegSearch:
     def _grow_outside(self, envelope: int, *points: Point3) -> float | None:
         """The search margin for this envelope, shrunk (down to the hard margin) until every
         point given lies outside the grown ellipse; None when even the hard margin holds one."""
-        grow, hard = self.s.grow_m + TANGENT_CLEARANCE_M, self.s.hard_grow_m
+        grow, hard = self.margins.grow_m + TANGENT_CLEARANCE_M, self.margins.hard_m
 
         def outside(g: float) -> bool:
             e = self._ellipse(envelope, g)
@@ -348,10 +311,10 @@ class LegSearch:
         return children
 
     def _blockers(self, points: Sequence[Point3]) -> set[int]:
-        """Envelopes (hard margin) that contain any of the points."""
+        """Envelopes that hold any of the points (where no waypoint may be)."""
         found: set[int] = set()
         for q in points:
-            found.update(self.layer.containing(q, self.s.hard_grow_m, self.s.top_margin_m))
+            found.update(self.checker.envelopes_holding(q))
         return found
 
     def _cluster_fly_around(
@@ -361,7 +324,7 @@ class LegSearch:
         points fall into, growing the cluster until the points are free (a tangent method
         otherwise shuttles between two obstacles that stand too close to pass between)."""
         cluster = {envelope} | blockers
-        grow = self.s.grow_m + TANGENT_CLEARANCE_M
+        grow = self.margins.grow_m + TANGENT_CLEARANCE_M
         for _ in range(MAX_CLUSTER_ROUNDS):
             vertices = [v for e in sorted(cluster) for v in ellipse_polygon(self._ellipse(e, grow))]
             hull = shapely.MultiPoint(vertices).convex_hull
@@ -384,7 +347,7 @@ class LegSearch:
         # The smallest rectangle round the zone: few corners, and all of them outside it.
         zone = shapely.oriented_envelope(
             self.layer.exact_zone(envelope).buffer(
-                self.s.hard_grow_m + TANGENT_CLEARANCE_M, quad_segs=2
+                self.margins.hard_m + TANGENT_CLEARANCE_M, quad_segs=2
             )
         )
         if not isinstance(zone, shapely.Polygon):
@@ -432,14 +395,14 @@ class LegSearch:
             return None
         p = state.position
         top = float(self.layer.top[envelope])
-        z_over = max(top + self.s.top_margin_m, p[2], self.s.cruise_altitude_m)
-        if z_over >= self.s.max_altitude_m:
+        ceiling = self.checker.ceiling_m
+        z_over = max(top + self.margins.top_m, p[2], self.s.cruise_altitude_m)
+        if z_over >= ceiling:
             self.refusals.append(
                 Decision(
                     "fly_over_refused",
                     building,
-                    f"would need {z_over:.1f} m, at or above the ceiling "
-                    f"{self.s.max_altitude_m:.1f} m",
+                    f"would need {z_over:.1f} m, at or above the ceiling {ceiling:.1f} m",
                 )
             )
             return None
@@ -542,9 +505,11 @@ class LegSearch:
         found = self._first_conflict(polyline)
         at_cruise = state.position[2] >= self.s.cruise_altitude_m - 1e-6
         if found is None:
-            exact = self._exact_conflict(polyline)
+            exact = self.checker.exempt_conflict(polyline)
             if exact is not None:
                 return self._exact_candidates(state, target, exact)
+            if not self.checker.keep_out_clear(polyline):
+                return []  # no tangent waypoints round a keep-out (yet): a dead end
             energy = self._energy(polyline)
             child = _State(
                 target,
@@ -625,23 +590,7 @@ class LegSearch:
         tangent search commits to waypoints one obstacle at a time; skipping the ones that
         later turned out unnecessary shortens the path and removes the sharp reversals that a
         turning radius cannot fly."""
-        kept = [points[0]]
-        i = 0
-        while i < len(points) - 1:
-            j = len(points) - 1
-            while j > i + 1:
-                a, b = points[i], points[j]
-                level = all(abs(q[2] - a[2]) < 1e-6 for q in points[i : j + 1])
-                if (
-                    level
-                    and self._segment_conflict(a, b) is None
-                    and self._exact_conflict([a, b]) is None
-                ):
-                    break
-                j -= 1
-            kept.append(points[j])
-            i = j
-        return kept
+        return self.checker.pull_taut(points, level_only=True)
 
     def _result(self, state: _State) -> SearchResult:
         chain: list[_State] = []

@@ -6,7 +6,9 @@ sits in a gap between two towers taller than the ceiling). When it fails, the le
 again on a graph whose nodes are the corners of polygons circumscribing every nearby envelope
 (grown by the search margin) at the cruise altitude, with lazy A*: edges are assumed free and
 checked only when the search wants to use them, so only the edges near the shortest path cost
-anything. What this graph cannot connect has, at that altitude, no way round at all.
+anything. What this graph cannot connect has, at that altitude, no way round at all. Whether a
+node or an edge is clear is the airspace checker's rule (`core.airspace.checker`), the same one
+the waypoint search keeps.
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from core.airspace.obstacles import EnvelopeLayer
+from core.airspace.checker import AirspaceChecker, pull_taut
 from core.leg.waypoints import ellipse_polygon
 
 Point2 = tuple[float, float]
@@ -28,32 +30,27 @@ CORRIDOR_SHARE = 0.3
 """Envelopes within CORRIDOR_MIN_M (or this share of the leg's length, if more) of the
 straight line take part."""
 REPARENT_TRIES = 8
+"""How many alternative predecessors a node whose edge proved blocked may try."""
 PROBE_POPS = 150
 """Node expansions of the short search from each end that proves an enclosed end quickly."""
 MAX_EDGE_M = 250.0
 DENSE_NODES = 600
-"""Longest edge the graph search relaxes (the result is pulled taut with longer ones)."""
-"""How many alternative predecessors a node whose edge proved blocked may try."""
+"""In a graph of more than DENSE_NODES nodes, the longest edge the search relaxes (the result
+is pulled taut with longer ones)."""
 
 
 def shortest_level_path(
-    layer: EnvelopeLayer,
+    checker: AirspaceChecker,
     start: Point2,
     goal: Point2,
     altitude_m: float,
-    grow_m: float,
-    hard_grow_m: float,
-    top_margin_m: float,
     clearance_m: float,
-    skip: frozenset[int],
     deadline: float,
 ) -> list[Point2] | None:
-    """The shortest polyline from `start` to `goal` at `altitude_m` that enters no grown
-    envelope (those in `skip` aside), or None when there is none or time runs out."""
-    nodes = _nodes(
-        layer, start, goal, altitude_m, grow_m, hard_grow_m, top_margin_m, clearance_m, skip
-    )
-    xy = np.asarray(nodes, dtype=float)
+    """The shortest polyline from `start` to `goal` at `altitude_m` whose segments the checker
+    finds clear, through corners `clearance_m` outside the grown envelopes, or None when there
+    is none or time runs out."""
+    xy = np.asarray(_nodes(checker, start, goal, altitude_m, clearance_m), dtype=float)
     blocked: set[tuple[int, int]] = set()
 
     def free(a: int, b: int) -> bool:
@@ -61,14 +58,7 @@ def shortest_level_path(
             return False
         p0 = (xy[a, 0], xy[a, 1], altitude_m)
         p1 = (xy[b, 0], xy[b, 1], altitude_m)
-        hit = layer.first_segment_conflict(p0, p1, grow_m, top_margin_m, skip=skip)
-        if hit is not None and (hit.entry_t <= 1e-9 or hit.exit_t >= 1.0 - 1e-9):
-            # An end inside a grown ellipse (a node in a neighbour's margin): hold that
-            # envelope to the hard margin only.
-            hit = layer.first_segment_conflict(p0, p1, hard_grow_m, top_margin_m, skip=skip)
-        if hit is None and not (skip and layer.exact_segment_conflict(p0, p1, skip, hard_grow_m)):
-            # (Envelopes the start or goal lies inside are skipped above: the edge is held
-            # to their buildings' exact zones instead.)
+        if checker.segment_clear(p0, p1):
             return True
         blocked.add((a, b))
         return False
@@ -86,15 +76,8 @@ def shortest_level_path(
             return None
     if path is None:
         return None
-    taut = [path[0]]
-    k = 0
-    while k < len(path) - 1:
-        far = len(path) - 1
-        while far > k + 1 and not free(path[k], path[far]):
-            far -= 1
-        taut.append(path[far])
-        k = far
-    return [(float(xy[i, 0]), float(xy[i, 1])) for i in taut]
+    taut = pull_taut(len(path), lambda i, j: free(path[i], path[j]))
+    return [(float(xy[path[k], 0]), float(xy[path[k], 1])) for k in taut]
 
 
 def _lazy_astar(
@@ -159,14 +142,14 @@ def _reparent(
     parent: np.ndarray,
     verified: np.ndarray,
     closed: np.ndarray,
-    free: object,
+    free: Callable[[int, int], bool],
 ) -> None:
     """Give node v the best closed predecessor whose edge is free, or drop it for now."""
     candidates = np.flatnonzero(closed)
     cost = g[candidates] + np.hypot(xy[candidates, 0] - xy[v, 0], xy[candidates, 1] - xy[v, 1])
     for k in np.argsort(cost)[:REPARENT_TRIES]:
         u = int(candidates[k])
-        if free(u, v):  # type: ignore[operator]
+        if free(u, v):
             g[v] = cost[k]
             parent[v] = u
             verified[v] = True
@@ -176,30 +159,19 @@ def _reparent(
 
 
 def _nodes(
-    layer: EnvelopeLayer,
+    checker: AirspaceChecker,
     start: Point2,
     goal: Point2,
     altitude_m: float,
-    grow_m: float,
-    hard_grow_m: float,
-    top_margin_m: float,
     clearance_m: float,
-    skip: frozenset[int],
 ) -> list[Point2]:
-    """Start, goal, then the free corners of polygons round the envelopes near the leg."""
+    """Start, goal, then the clear corners of polygons round the envelopes near the leg and
+    round every keep-out."""
     reach = max(CORRIDOR_MIN_M, CORRIDOR_SHARE * math.dist(start, goal))
-    # Distance from each envelope's centre to the straight segment start-goal.
-    sx, sy = start
-    dx, dy = goal[0] - sx, goal[1] - sy
-    length2 = max(dx * dx + dy * dy, 1e-12)
-    t = np.clip(((layer.cx - sx) * dx + (layer.cy - sy) * dy) / length2, 0.0, 1.0)
-    off = np.hypot(layer.cx - (sx + t * dx), layer.cy - (sy + t * dy))
-    near = (off < reach + layer.a) & (layer.top + top_margin_m > altitude_m)
-    nodes: list[Point2] = [start, goal]
-    for e in np.flatnonzero(near).tolist():
-        if e in skip:
-            continue
-        for corner in ellipse_polygon(layer.ellipse(e, grow_m, clearance_m), POLYGON_SIDES):
-            if not layer.containing((*corner, altitude_m), hard_grow_m, top_margin_m):
-                nodes.append(corner)
-    return nodes
+    corners = [
+        corner
+        for ellipse in checker.ellipses_near(start, goal, reach, altitude_m, clearance_m)
+        for corner in ellipse_polygon(ellipse, POLYGON_SIDES)
+    ]
+    corners += checker.keep_out_corners(altitude_m, clearance_m)
+    return [start, goal] + [c for c in corners if checker.point_clear((*c, altitude_m))]

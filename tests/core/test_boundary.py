@@ -1,12 +1,16 @@
-"""core/ is a pure library: it never imports the web framework, the database, settings or does
-file I/O. This test reads every module's imports and calls, so it fails when one slips in."""
+"""The layering of the house, read from the source: core/ is a pure library (it never imports the
+web framework, the database, settings or does file I/O), and only the airspace checker asks the
+envelopes whether something is clear. These tests read every module's imports and calls, so they
+fail when one slips in."""
 
 from __future__ import annotations
 
 import ast
 from pathlib import Path
 
-CORE = Path(__file__).resolve().parents[2] / "core"
+ROOT = Path(__file__).resolve().parents[2]
+CORE = ROOT / "core"
+BASELINES = ROOT / "bench" / "baselines"
 FORBIDDEN_MODULES = {
     "fastapi",
     "starlette",
@@ -61,3 +65,37 @@ def test_the_check_catches_a_forbidden_import(tmp_path: Path) -> None:
     module = tmp_path / "bad.py"
     module.write_text("import sqlalchemy\nfrom fastapi import FastAPI\nopen('x')\n")
     assert len(_violations(module)) == 3
+
+
+ENVELOPE_QUERIES = {
+    "containing",
+    "segment_conflicts",
+    "first_segment_conflict",
+    "first_point_conflict",
+    "exact_segment_conflict",
+    "exact_samples_conflict",
+}
+"""The envelope layer's raw queries: only the airspace checker turns them into rules."""
+
+
+def _raw_queries(path: Path) -> list[str]:
+    tree = ast.parse(path.read_text(), filename=str(path))
+    return [
+        f"{path.name}:{node.lineno} calls .{node.func.attr}()"
+        for node in ast.walk(tree)
+        if isinstance(node, ast.Call)
+        and isinstance(node.func, ast.Attribute)
+        and node.func.attr in ENVELOPE_QUERIES
+    ]
+
+
+def test_only_the_airspace_checker_asks_the_envelopes_what_is_clear() -> None:
+    askers = [*sorted((CORE / "leg").glob("*.py")), *sorted(BASELINES.glob("*.py"))]
+    assert len(askers) >= 8
+    assert [v for path in askers for v in _raw_queries(path)] == []
+
+
+def test_the_raw_query_check_catches_one(tmp_path: Path) -> None:
+    module = tmp_path / "search.py"
+    module.write_text("def f(layer):\n    return layer.containing((0, 0, 0), 1.0, 1.0)\n")
+    assert len(_raw_queries(module)) == 1
