@@ -20,7 +20,7 @@ import time
 from bench.scenarios import TABLE3, table3_instance
 from core.airspace.obstacles import ObstacleIndex
 from core.leg.planner import plan_leg
-from core.model import LegResult, PlanningParams, Vehicle
+from core.model import LegResult, PlanningParams, Strategy, Vehicle
 
 
 def _percentile(values: list[float], q: float) -> float:
@@ -37,7 +37,7 @@ def main() -> None:
     parser.add_argument("--vtol", action="store_true", help="vertical take-off and landing")
     parser.add_argument("--safety", type=float, default=5.0, help="safety distance r (m)")
     args = parser.parse_args()
-    strategies = ["energy", "paper"] if args.strategy == "both" else [args.strategy]
+    strategies = list(Strategy) if args.strategy == "both" else [Strategy(args.strategy)]
     vehicle = Vehicle(vertical_takeoff=args.vtol)
     params = PlanningParams(
         cruise_altitude_m=60.0,
@@ -45,8 +45,8 @@ def main() -> None:
         safety_distance_m=args.safety,
         time_budget_s=5.0,
     )
-    times: dict[str, list[float]] = {s: [] for s in strategies}
-    failures: dict[str, int] = {s: 0 for s in strategies}
+    times: dict[Strategy, list[float]] = {s: [] for s in strategies}
+    failures: dict[Strategy, int] = {s: 0 for s in strategies}
     print(
         f"{'inst':5} {'seed':>4} {'strategy':8} {'time_ms':>8} {'len/straight':>12} "
         f"{'energy_wh':>9} {'clear_m':>7}  decisions"

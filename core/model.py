@@ -179,12 +179,31 @@ class FailureReason(enum.StrEnum):
     BUDGET_EXHAUSTED = "budget_exhausted"
 
 
+class Strategy(enum.StrEnum):
+    """How the waypoint search orders its candidates."""
+
+    ENERGY = "energy"
+    """Best first on energy spent plus the energy of the straight way on (the default)."""
+    PAPER = "paper"
+    """Depth first, candidates ordered by the seed paper's rules 1-4 and Algorithm 3."""
+
+
+class DecisionAction(enum.StrEnum):
+    """What the planner did about a building (or that it flew straight)."""
+
+    DIRECT = "direct"
+    FLY_AROUND = "fly_around"
+    FLY_OVER = "fly_over"
+    FLY_OVER_REFUSED = "fly_over_refused"
+    """A fly-over that would have reached the ceiling, so was not tried."""
+
+
 @dataclass(frozen=True)
 class Decision:
     """One step of the planner's reasoning, kept for the caller: which building was flown
     around or over (or why a candidate was refused)."""
 
-    action: str
+    action: DecisionAction
     building_id: str | None
     reason: str
 

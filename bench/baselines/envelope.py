@@ -28,7 +28,7 @@ from core.airspace.obstacles import ObstacleIndex
 from core.energy import path_energy_wh
 from core.leg.planner import plan_leg
 from core.leg.visibility import shortest_level_path
-from core.model import FloatArray, LegResult, PlanningParams, Vehicle
+from core.model import FloatArray, LegResult, PlanningParams, Strategy, Vehicle
 
 REFERENCE_STEP_M = 5.0
 REFERENCE_MARGINS = (0.3, 0.8, 1.6)
@@ -42,7 +42,7 @@ def _leg(
     vehicle: Vehicle,
     params: PlanningParams,
     budget_s: float,
-    strategy: str,
+    strategy: Strategy,
 ) -> FloatArray | None:
     result = plan_leg(
         start, goal, index, vehicle, replace(params, time_budget_s=budget_s), 0.0, strategy=strategy
@@ -59,7 +59,7 @@ def ours(
     budget_s: float,
 ) -> FloatArray | None:
     """The project's planner (3DE-PP improved, energy-first search)."""
-    return _leg(start, goal, index, vehicle, params, budget_s, "energy")
+    return _leg(start, goal, index, vehicle, params, budget_s, Strategy.ENERGY)
 
 
 def paper(
@@ -71,7 +71,7 @@ def paper(
     budget_s: float,
 ) -> FloatArray | None:
     """3DE-PP as the paper selects waypoints (depth-first, Algorithm 3)."""
-    return _leg(start, goal, index, vehicle, params, budget_s, "paper")
+    return _leg(start, goal, index, vehicle, params, budget_s, Strategy.PAPER)
 
 
 def tg3d(
@@ -84,7 +84,7 @@ def tg3d(
 ) -> FloatArray | None:
     """3D tangent/target guidance: fly around only (see the module docstring)."""
     return _leg(
-        start, goal, index, vehicle, replace(params, allow_fly_over=False), budget_s, "paper"
+        start, goal, index, vehicle, replace(params, allow_fly_over=False), budget_s, Strategy.PAPER
     )
 
 
@@ -133,7 +133,7 @@ def reference(
     """Best verified energy among the level visibility-graph paths and ours."""
     deadline = time.perf_counter() + budget_s
     candidates = _level_candidates(start, goal, index, vehicle, params, deadline)
-    for strategy in ("energy", "paper"):
+    for strategy in Strategy:
         own = _leg(start, goal, index, vehicle, params, max(1.0, budget_s / 10), strategy)
         if own is not None:
             candidates.append(own)

@@ -1,80 +1,287 @@
-"""The ways of flying a leg's ends that the planner tries, in order, and the quick test that
-spares a fixed-wing vehicle the ones with no room for a straight slope."""
+"""The ways of flying a leg that the planner tries, in order: how each end is flown, and with
+which search margin.
+
+A vertical take-off vehicle climbs straight up over its start and descends straight down over
+its goal, and tries wider and wider search margins (room for the Dubins turns to round a
+corner). A fixed-wing vehicle climbs out and glides in on straight slopes within its pitch
+limit where there is room, in a helix over the end point where there is not. Each `Attempt` is
+one waypoint search (with the visibility-graph fallback), one smoothing into a flyable 3D
+Dubins path and one check of it against the envelopes; the planner takes the first that gives
+a verified path.
+"""
 
 from __future__ import annotations
 
+import enum
 import math
-from collections.abc import Sequence
+import time
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 
-from core.airspace.checker import AirspaceChecker
-from core.leg.search import SLOPE_USE
-from core.model import Vehicle
+import numpy as np
+
+from core.airspace.checker import AirspaceChecker, Margins
+from core.airspace.obstacles import EnvelopeLayer, ObstacleIndex
+from core.leg.ends import EndRoom
+from core.leg.flyable import configurations, dedupe, finish, flyable_samples, vertical_samples
+from core.leg.search import (
+    LegSearch,
+    Point3,
+    SearchFailure,
+    SearchGoal,
+    SearchResult,
+    SearchSettings,
+)
+from core.leg.visibility import level_detour
+from core.model import (
+    Configuration,
+    Decision,
+    FailureReason,
+    FloatArray,
+    LegFailure,
+    LegResult,
+    PlanningParams,
+    Strategy,
+    Vehicle,
+)
+
+
+class TakeOff(enum.StrEnum):
+    """How the vehicle leaves its start."""
+
+    VERTICAL = "vertical"
+    """Straight up over the start (a vertical take-off vehicle)."""
+    CLIMB = "climb"
+    """A straight climb-out within the pitch limit."""
+    HELIX = "helix"
+    """Climbing turns over the start, where no straight climb-out fits."""
+
+
+class Landing(enum.StrEnum):
+    """How the vehicle reaches its goal."""
+
+    VERTICAL = "vertical"
+    """Straight down over the goal (a vertical take-off vehicle)."""
+    GLIDE = "glide"
+    """A straight glide within the descent limit."""
+    HELIX = "helix"
+    """Descending turns over the goal, where no straight glide fits."""
+
+
+HELIX_HEADINGS = (0.0, math.pi / 2, math.pi, -math.pi / 2)
+"""Turns (rad) of the heading a helix over an end leaves or arrives in: where the first one
+touches a building beside the end, the others are tried."""
+SEARCH_EXPANSIONS = 1500
+"""Expansions of one waypoint search, unless its attempt says fewer."""
+
+
+@dataclass(frozen=True)
+class LegRequest:
+    """What `plan_leg` was asked, already checked, with its deadline: what every attempt
+    flies."""
+
+    start: Point3
+    goal: Point3
+    obstacles: ObstacleIndex
+    vehicle: Vehicle
+    params: PlanningParams
+    payload_kg: float
+    strategy: Strategy
+    deadline: float
+    """time.perf_counter() at which the budget runs out."""
+
+    @property
+    def layer(self) -> EnvelopeLayer:
+        return self.obstacles.layer(self.params.safety_distance_m)
+
+    def failure(
+        self,
+        reason: FailureReason,
+        message: str,
+        building: int | None = None,
+        decisions: tuple[Decision, ...] = (),
+    ) -> LegFailure:
+        """A failure naming the building (by its index) involved, if any."""
+        building_id = self.obstacles.building_ids[building] if building is not None else None
+        return LegFailure(reason, message, building_id, decisions)
+
+    def out_of_time(self) -> LegFailure:
+        return self.failure(FailureReason.BUDGET_EXHAUSTED, "the planning time budget ran out")
 
 
 @dataclass(frozen=True)
 class Attempt:
-    """One way of flying the leg's ends, with the search margin (in turning radii).
+    """One way of flying the leg: its take-off and landing, and the search margin beyond the
+    hard margin (`margin_radii`, in horizontal turning radii). `order` overrides the leg's
+    search strategy (depth first commits to a way through quickly, where best-first search
+    would exhaust a small `expansions`)."""
 
-    `start`: "vertical" (straight up), "climb" (a straight climb-out within the pitch limit) or
-    "helix" (climbing turns over the start); `end`: "vertical", "glide" or "helix" likewise.
-    `order` overrides the search strategy ("paper": depth first, which commits to a way
-    through quickly where best-first search would exhaust its few expansions)."""
-
-    start: str
-    end: str
-    factor: float
-    order: str | None = None
-    expansions: int = 0
+    take_off: TakeOff
+    landing: Landing
+    margin_radii: float
+    order: Strategy | None = None
+    expansions: int = SEARCH_EXPANSIONS
 
     @property
     def column_goal(self) -> bool:
-        return self.end != "glide"
+        """Whether the search may end anywhere over the goal (the descent comes after)."""
+        return self.landing is not Landing.GLIDE
 
     @property
     def over_start(self) -> bool:
         """Whether the vehicle can gain height over its start point without moving on."""
-        return self.start != "climb"
+        return self.take_off is not TakeOff.CLIMB
+
+    @property
+    def has_helix(self) -> bool:
+        return self.take_off is TakeOff.HELIX or self.landing is Landing.HELIX
+
+    def fly(self, leg: LegRequest, room: EndRoom) -> LegResult | LegFailure:
+        """Search, smooth and check this way of flying the leg: a verified leg, or why not."""
+        margins = Margins.for_search(
+            leg.params.sample_step_m, self.margin_radii * leg.vehicle.min_turn_radius_m
+        )
+        checker = AirspaceChecker.for_leg(
+            leg.layer, margins, leg.params.max_altitude_m, leg.start, leg.goal
+        )
+        found = self._search(leg, checker)
+        if isinstance(found, SearchFailure):
+            index = found.building_index
+            building = int(checker.layer.owner[index]) if index is not None else None
+            return leg.failure(found.reason, found.message, building, found.decisions)
+        flown, top_of_climb_m = self._waypoints(leg, found.points)
+        smoothed = self._smooth(leg, checker, flown)
+        if smoothed is None:
+            if time.perf_counter() > leg.deadline:
+                return leg.out_of_time()
+            return leg.failure(
+                FailureReason.BLOCKED,
+                "the flyable path could not keep clear of the envelopes",
+                None,
+                found.decisions,
+            )
+        samples, poses = smoothed
+        if self.take_off is TakeOff.VERTICAL:
+            samples = _vertical_ends(leg, samples, top_of_climb_m)
+        return finish(
+            samples, poses, found.decisions, leg.obstacles, leg.vehicle, leg.params, leg.payload_kg
+        )
+
+    def _search(self, leg: LegRequest, checker: AirspaceChecker) -> SearchResult | SearchFailure:
+        """The waypoint search from where this take-off starts it, and the visibility-graph
+        fallback where the search boxes itself in and the vehicle can climb over its start."""
+        s, g = leg.start, leg.goal
+        cruise = leg.params.cruise_altitude_m
+        start = s if self.take_off is TakeOff.CLIMB else (s[0], s[1], max(s[2], cruise))
+        settings = SearchSettings(
+            vehicle=leg.vehicle,
+            payload_kg=leg.payload_kg,
+            cruise_altitude_m=cruise,
+            allow_fly_over=leg.params.allow_fly_over,
+            strategy=self.order or leg.strategy,
+            deadline=leg.deadline,
+            max_expansions=self.expansions,
+        )
+        goal = SearchGoal(g[0], g[1], g[2], column=self.column_goal)
+        found = LegSearch(
+            checker,
+            leg.obstacles.building_ids,
+            start,
+            goal,
+            settings,
+            climb_over_start=self.over_start,
+        ).run()
+        if (
+            isinstance(found, SearchFailure)
+            and found.reason is FailureReason.BLOCKED
+            and self.over_start
+            and self.column_goal
+        ):
+            detour = level_detour(checker, start, g, leg.vehicle, leg.payload_kg, leg.deadline)
+            return detour or found
+        return found
+
+    def _waypoints(self, leg: LegRequest, found: Sequence[Point3]) -> tuple[list[Point3], float]:
+        """The searched polyline with this attempt's ends put on (helices as vertical steps
+        over the end points, which the Dubins fit turns into loops), and the altitude the
+        vertical take-off climbs to."""
+        s, g = leg.start, leg.goal
+        points = list(found)
+        if self.take_off is TakeOff.VERTICAL:
+            # The search may have climbed straight up over the start (to fly over a building
+            # beside it): that is part of the take-off.
+            while len(points) > 1 and points[1][:2] == points[0][:2]:
+                points.pop(0)
+        top_of_climb_m = points[0][2]
+        if self.column_goal:
+            points.append((g[0], g[1], points[-1][2]))
+        if self.take_off is TakeOff.HELIX:
+            points.insert(0, s)
+        if self.landing is Landing.HELIX:
+            points.append(g)
+        return dedupe(points), top_of_climb_m
+
+    def _smooth(
+        self, leg: LegRequest, checker: AirspaceChecker, flown: list[Point3]
+    ) -> tuple[FloatArray, tuple[Configuration, ...]] | None:
+        """The flyable samples through the waypoints that the checker finds clear: a helix
+        may turn either way and leave in any direction, so where the first one touches a
+        building beside the start or goal, the others are tried."""
+        for turn in HELIX_HEADINGS if self.has_helix else (0.0,):
+            candidate = self._flyable(leg, flown, turn)
+            if candidate is not None and checker.samples_clear(candidate[0]):
+                return candidate
+        return None
+
+    def _flyable(
+        self, leg: LegRequest, flown: list[Point3], turn: float
+    ) -> tuple[FloatArray, tuple[Configuration, ...]] | None:
+        if len(flown) == 1:
+            return np.asarray([flown[0]]), tuple(configurations(flown, leg.vehicle))
+        return flyable_samples(
+            flown,
+            leg.vehicle,
+            leg.params.sample_step_m,
+            start_turn=turn if self.take_off is TakeOff.HELIX else 0.0,
+            end_turn=turn if self.landing is Landing.HELIX else 0.0,
+        )
 
 
-VERTICAL_ATTEMPTS = tuple(Attempt("vertical", "vertical", f) for f in (0.3, 0.8, 1.6))
+def _vertical_ends(leg: LegRequest, samples: FloatArray, top_of_climb_m: float) -> FloatArray:
+    """The samples with the vertical climb over the start and descent over the goal."""
+    s, g, step = leg.start, leg.goal, leg.params.sample_step_m
+    up = vertical_samples(s[0], s[1], s[2], top_of_climb_m, step)
+    down = vertical_samples(g[0], g[1], float(samples[-1, 2]), g[2], step)
+    return np.vstack([up[:-1], samples, down[1:]])
+
+
+VERTICAL_ATTEMPTS = tuple(
+    Attempt(TakeOff.VERTICAL, Landing.VERTICAL, radii) for radii in (0.3, 0.8, 1.6)
+)
 FIXED_WING_ATTEMPTS = (
-    Attempt("climb", "glide", 0.3, expansions=250),
-    Attempt("climb", "glide", 0.3, order="paper", expansions=250),
-    Attempt("climb", "helix", 0.3, expansions=250),
-    Attempt("helix", "glide", 0.3, expansions=250),
-    Attempt("helix", "helix", 0.3),
-    Attempt("climb", "glide", 0.8, expansions=250),
-    Attempt("helix", "helix", 0.8),
-    Attempt("helix", "helix", 1.6),
+    Attempt(TakeOff.CLIMB, Landing.GLIDE, 0.3, expansions=250),
+    Attempt(TakeOff.CLIMB, Landing.GLIDE, 0.3, order=Strategy.PAPER, expansions=250),
+    Attempt(TakeOff.CLIMB, Landing.HELIX, 0.3, expansions=250),
+    Attempt(TakeOff.HELIX, Landing.GLIDE, 0.3, expansions=250),
+    Attempt(TakeOff.HELIX, Landing.HELIX, 0.3),
+    Attempt(TakeOff.CLIMB, Landing.GLIDE, 0.8, expansions=250),
+    Attempt(TakeOff.HELIX, Landing.HELIX, 0.8),
+    Attempt(TakeOff.HELIX, Landing.HELIX, 1.6),
 )
 """A fixed-wing vehicle first tries to climb out and glide in on straight slopes (shortest,
 where there is room); then a helix at whichever end has no room for a slope; then helices at
 both. Glides get few expansions: one that does not fit shows quickly."""
 
 
-SLOPE_DIRECTIONS = 16
-
-
-def slope_fits(
-    checker: AirspaceChecker,
-    point: Sequence[float],
-    cruise_m: float,
-    vehicle: Vehicle,
-    *,
-    climbing: bool,
-) -> bool:
-    """Whether a straight climb from `point` to cruise altitude (or a glide down to it) fits
-    in at least one of a few directions, clear by `checker`."""
-    rise = cruise_m - float(point[2])
-    if rise <= 1e-6:
-        return True
-    limit = vehicle.max_climb_rad if climbing else vehicle.max_descent_rad
-    slope = math.tan(SLOPE_USE * limit)
-    run = rise / slope + 2.0 * vehicle.min_vertical_radius_m * math.tan(0.5 * limit)
-    for k in range(SLOPE_DIRECTIONS):
-        angle = 2.0 * math.pi * k / SLOPE_DIRECTIONS
-        far = (point[0] + run * math.cos(angle), point[1] + run * math.sin(angle), cruise_m)
-        if checker.segment_clear(point, far):
-            return True
-    return False
+def attempts_for(leg: LegRequest, room: EndRoom) -> Iterator[Attempt]:
+    """The attempts worth making for this leg, in order: none that repeats an earlier search
+    (its order is the leg's own strategy), none with a straight slope where none fits."""
+    table = VERTICAL_ATTEMPTS if leg.vehicle.vertical_takeoff else FIXED_WING_ATTEMPTS
+    for attempt in table:
+        if attempt.order is leg.strategy:
+            continue
+        if attempt.take_off is TakeOff.CLIMB and not room.climb_slope:
+            continue
+        if attempt.landing is Landing.GLIDE and not room.glide_slope:
+            continue
+        yield attempt

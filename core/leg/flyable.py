@@ -24,6 +24,7 @@ from core.leg.search import Point3
 from core.model import (
     Configuration,
     Decision,
+    DecisionAction,
     FloatArray,
     LegResult,
     PlanningParams,
@@ -146,7 +147,7 @@ def finish(
         raise UnsafePathError("planned path failed verification: " + "; ".join(broken))
     length = path_length_m(samples)
     if not decisions:
-        decisions = (Decision("direct", None, "the straight path is clear"),)
+        decisions = (Decision(DecisionAction.DIRECT, None, "the straight path is clear"),)
     return LegResult(
         waypoints=poses,
         samples=samples,

@@ -1,71 +1,52 @@
 """Plan one leg: a safe, flyable 3D path between two points among buildings (3DE-PP, improved).
 
 1. Refuse what cannot be planned: a start or goal inside a safety zone or above the ceiling.
-2. Take-off: a vertical take-off vehicle climbs straight up to cruise altitude (and descends
-   straight down at the goal); a fixed-wing one climbs within its pitch limit on the way.
-3. Search waypoints on straight segments around the envelopes (`core.leg.search`).
-4. Make the waypoint polyline flyable with 3D Dubins paths between consecutive waypoints, with
-   headings and flight-path angles from eqs. 7-9 (taken, at interior waypoints, along the
-   bisector of the incoming and outgoing directions so that the turns round the corner outside
-   the obstacle rather than into it), sampled at the requested step, and check the samples
-   against the envelopes again. Where the rounding still touches one, search again with a wider
-   margin.
-5. Verify the sampled path with the independent verifier against the real prisms; a path that
+2. Try the ways of flying the leg in order (`core.leg.attempts`): how each end is flown
+   (straight up and down for a vertical take-off vehicle; straight slopes within the pitch
+   limit, or helices where there is no room, for a fixed-wing one) and with which search
+   margin. Each attempt:
+   a. searches waypoints on straight segments around the envelopes (`core.leg.search`), with
+      the visibility-graph fallback where that search boxes itself in (`core.leg.visibility`);
+   b. makes the waypoint polyline flyable with 3D Dubins paths (`core.leg.flyable`), with
+      headings and flight-path angles from eqs. 7-9 (at interior waypoints along the bisector
+      of the incoming and outgoing directions, so that the turns round the corner outside the
+      obstacle rather than into it), sampled at the requested step, and checks the samples
+      against the envelopes again; where the rounding still touches one, the next attempt
+      searches with a wider margin.
+3. Verify the sampled path with the independent verifier against the real prisms; a path that
    fails it is a bug and raises `UnsafePathError`, it is never returned.
+
+Whether anything is clear is asked of one airspace checker per attempt
+(`core.airspace.checker`); one deadline, from the caller's budget, bounds every step.
 """
 
 from __future__ import annotations
 
-import itertools
 import math
 import time
 from collections.abc import Sequence
 
 import numpy as np
 
-from core.airspace.checker import OVER_TOP_M, AirspaceChecker, Margins, hard_margin_m
 from core.airspace.obstacles import ObstacleIndex
-from core.energy import energy_rates
-from core.leg.attempts import FIXED_WING_ATTEMPTS, VERTICAL_ATTEMPTS, slope_fits
-from core.leg.flyable import configurations, dedupe, finish, flyable_samples, vertical_samples
-from core.leg.search import (
-    TANGENT_CLEARANCE_M,
-    LegSearch,
-    Point3,
-    SearchFailure,
-    SearchGoal,
-    SearchResult,
-    SearchSettings,
-)
-from core.leg.visibility import shortest_level_path
+from core.leg.attempts import LegRequest, attempts_for
+from core.leg.ends import EndRoom
+from core.leg.flyable import finish
 from core.model import (
     Configuration,
     Decision,
+    DecisionAction,
     FailureReason,
     LegFailure,
     LegResult,
     PlanningParams,
+    Strategy,
     Vehicle,
 )
 
 VERIFY_SLACK_M = 0.2
 """Extra distance a start or goal must keep beyond r, so that the verifier's conservative
 bound (it densifies the path and subtracts half its spacing) still passes next to it."""
-HELIX_HEADINGS = (0.0, math.pi / 2, math.pi, -math.pi / 2)
-SEARCH_EXPANSIONS = 1500
-FALLBACK_SHARE = 0.4
-"""Share of the remaining budget each altitude of the visibility-graph fallback may use."""
-
-
-def _failure(
-    reason: FailureReason,
-    message: str,
-    obstacles: ObstacleIndex,
-    building: int | None,
-    decisions: tuple[Decision, ...] = (),
-) -> LegFailure:
-    building_id = obstacles.buildings[building].id if building is not None else None
-    return LegFailure(reason, message, building_id, decisions)
 
 
 def plan_leg(
@@ -76,18 +57,49 @@ def plan_leg(
     params: PlanningParams,
     payload_kg: float = 0.0,
     *,
-    strategy: str = "energy",
+    strategy: Strategy = Strategy.ENERGY,
 ) -> LegResult | LegFailure:
-    """Plan a leg from `start` to `goal` ((x, y, z) local metres, z above the ground).
+    """Plan a leg from `start` to `goal` ((x, y, z) local metres, z above the ground) within
+    `params.time_budget_s`.
 
-    `strategy` is "energy" (best first on energy, the default) or "paper" (the seed paper's
-    depth-first waypoint selection). Returns a verified `LegResult`, or a `LegFailure` with the
-    reason and the building involved; never a path that fails verification.
+    `strategy` orders the waypoint search (`Strategy.ENERGY`, best first on energy, or
+    `Strategy.PAPER`, the seed paper's depth-first selection). Returns a verified `LegResult`,
+    or a `LegFailure` with the reason and the building involved; never a path that fails
+    verification. Raises ValueError for a request no city could satisfy (a payload over the
+    vehicle's maximum, non-finite or underground points, an unknown strategy).
     """
-    began = time.perf_counter()
-    deadline = began + params.time_budget_s
-    if strategy not in ("energy", "paper"):
-        raise ValueError(f"unknown strategy {strategy!r}")
+    leg = _request(start, goal, obstacles, vehicle, params, payload_kg, strategy)
+    refusal = _refusal(leg)
+    if refusal is not None:
+        return refusal
+    if math.dist(leg.start, leg.goal) < 1e-6:
+        return _coinciding(leg)
+    room = EndRoom.survey(leg.layer, leg.start, leg.goal, vehicle, params)
+    last: LegFailure | None = None
+    for attempt in attempts_for(leg, room):
+        outcome = attempt.fly(leg, room)
+        if isinstance(outcome, LegResult) or outcome.reason is FailureReason.BUDGET_EXHAUSTED:
+            return outcome
+        last = outcome
+    assert last is not None, "every leg has at least one attempt"
+    return last
+
+
+def _request(
+    start: Sequence[float],
+    goal: Sequence[float],
+    obstacles: ObstacleIndex,
+    vehicle: Vehicle,
+    params: PlanningParams,
+    payload_kg: float,
+    strategy: Strategy | str,
+) -> LegRequest:
+    """The checked request, with its deadline (the budget starts now)."""
+    deadline = time.perf_counter() + params.time_budget_s
+    try:
+        chosen = Strategy(strategy)
+    except ValueError:
+        raise ValueError(f"unknown strategy {strategy!r}") from None
     if not 0.0 <= payload_kg <= vehicle.max_payload_kg:
         raise ValueError(f"payload_kg {payload_kg} outside [0, {vehicle.max_payload_kg}]")
     s = tuple(float(v) for v in start[:3])
@@ -96,210 +108,52 @@ def plan_leg(
         raise ValueError("start and goal must be finite (x, y, z)")
     if s[2] < 0 or g[2] < 0:
         raise ValueError("heights are above the ground: z must be >= 0")
+    return LegRequest(
+        (s[0], s[1], s[2]),
+        (g[0], g[1], g[2]),
+        obstacles,
+        vehicle,
+        params,
+        payload_kg,
+        chosen,
+        deadline,
+    )
+
+
+def _refusal(leg: LegRequest) -> LegFailure | None:
+    """Why the leg cannot be planned at all: an end above the ceiling or too close to a
+    building (the start is judged first)."""
+    params = leg.params
     r = params.safety_distance_m
     for point, reason, name in (
-        (s, FailureReason.START_IN_SAFETY_ZONE, "start"),
-        (g, FailureReason.GOAL_IN_SAFETY_ZONE, "goal"),
+        (leg.start, FailureReason.START_IN_SAFETY_ZONE, "start"),
+        (leg.goal, FailureReason.GOAL_IN_SAFETY_ZONE, "goal"),
     ):
         if point[2] > params.max_altitude_m:
-            return _failure(
+            return leg.failure(
                 FailureReason.ABOVE_MAX_ALTITUDE,
                 f"the {name} is above the ceiling of {params.max_altitude_m} m",
-                obstacles,
-                None,
             )
-        clearance, nearest = obstacles.clearance(point, r + 1.0)
+        clearance, nearest = leg.obstacles.clearance(point, r + 1.0)
         if clearance < r + VERIFY_SLACK_M:
-            return _failure(
+            return leg.failure(
                 reason,
                 f"the {name} is {clearance:.2f} m from a building, "
                 f"inside the safety distance of {r} m",
-                obstacles,
                 nearest,
             )
-
-    if math.dist(s, g) < 1e-6:
-        samples = np.asarray([s, g], dtype=float)
-        return finish(
-            samples,
-            (Configuration(*s), Configuration(*g)),
-            (Decision("direct", None, "the start and the goal coincide"),),
-            obstacles,
-            vehicle,
-            params,
-            payload_kg,
-        )
-    layer = obstacles.layer(r)
-    hard = hard_margin_m(params.sample_step_m)
-    cruise = params.cruise_altitude_m
-    last: LegFailure | None = None
-    attempts = VERTICAL_ATTEMPTS if vehicle.vertical_takeoff else FIXED_WING_ATTEMPTS
-    slopes = {"climb": True, "glide": True}
-    if not vehicle.vertical_takeoff:
-        # Searching for a climb-out or a glide-in where no straight slope fits in any
-        # direction only wastes the budget: look first.
-        margin = hard + 0.3 * vehicle.min_turn_radius_m
-        sloped = AirspaceChecker(
-            layer, Margins(margin, margin, hard + OVER_TOP_M), params.max_altitude_m
-        )
-        slopes["climb"] = slope_fits(sloped, s, cruise, vehicle, climbing=True)
-        slopes["glide"] = slope_fits(sloped, g, cruise, vehicle, climbing=False)
-    for attempt in attempts:
-        if attempt.order == strategy:
-            continue  # the same search as an earlier attempt
-        if not slopes.get(attempt.start, True) or not slopes.get(attempt.end, True):
-            continue
-        margins = Margins.for_search(
-            params.sample_step_m, attempt.factor * vehicle.min_turn_radius_m
-        )
-        checker = AirspaceChecker.for_leg(layer, margins, params.max_altitude_m, s, g)
-        node_start: Point3 = (
-            (s[0], s[1], s[2]) if attempt.start == "climb" else (s[0], s[1], max(s[2], cruise))
-        )
-        search_goal = SearchGoal(g[0], g[1], g[2], column=attempt.column_goal)
-        settings = SearchSettings(
-            vehicle=vehicle,
-            payload_kg=payload_kg,
-            cruise_altitude_m=cruise,
-            allow_fly_over=params.allow_fly_over,
-            strategy=attempt.order or strategy,
-            deadline=deadline,
-            max_expansions=attempt.expansions or SEARCH_EXPANSIONS,
-        )
-        found = LegSearch(
-            checker,
-            obstacles.building_ids,
-            node_start,
-            search_goal,
-            settings,
-            climb_over_start=attempt.over_start,
-        ).run()
-        if (
-            isinstance(found, SearchFailure)
-            and found.reason is FailureReason.BLOCKED
-            and attempt.over_start
-            and attempt.column_goal
-        ):
-            found = (
-                _level_fallback(checker, node_start, g, settings, climb_anywhere_over_start=True)
-                or found
-            )
-        if isinstance(found, SearchFailure):
-            building = (
-                int(layer.owner[found.building_index])
-                if (found.building_index is not None)
-                else None
-            )
-            failure = _failure(found.reason, found.message, obstacles, building, found.decisions)
-            if found.reason is FailureReason.BUDGET_EXHAUSTED:
-                return failure
-            last = failure
-            continue
-        points = list(found.points)
-        if attempt.start == "vertical":
-            # The search may have climbed straight up over the start (to fly over a building
-            # beside it): that is part of the take-off.
-            while len(points) > 1 and points[1][:2] == points[0][:2]:
-                points.pop(0)
-            node_start = points[0]
-        if attempt.column_goal:
-            points.append((g[0], g[1], points[-1][2]))
-        if attempt.start == "helix":
-            points.insert(0, s)
-        if attempt.end == "helix":
-            points.append(g)
-        flown = dedupe(points)
-        smoothed = None
-        # A helix may turn either way and leave in any direction: where the first one
-        # touches a building beside the start or goal, the others are tried.
-        turns = HELIX_HEADINGS if "helix" in (attempt.start, attempt.end) else (0.0,)
-        for turn in turns:
-            candidate = (
-                flyable_samples(
-                    flown,
-                    vehicle,
-                    params.sample_step_m,
-                    start_turn=turn if attempt.start == "helix" else 0.0,
-                    end_turn=turn if attempt.end == "helix" else 0.0,
-                )
-                if len(flown) > 1
-                else (np.asarray([flown[0]]), tuple(configurations(flown, vehicle)))
-            )
-            if candidate is not None and checker.samples_clear(candidate[0]):
-                smoothed = candidate
-                break
-        if smoothed is None:
-            last = _failure(
-                FailureReason.BLOCKED,
-                "the flyable path could not keep clear of the envelopes",
-                obstacles,
-                None,
-                found.decisions,
-            )
-            if time.perf_counter() > deadline:
-                return _failure(
-                    FailureReason.BUDGET_EXHAUSTED,
-                    "the planning time budget ran out",
-                    obstacles,
-                    None,
-                )
-            continue
-        samples, poses = smoothed
-        if attempt.start == "vertical":
-            up = vertical_samples(s[0], s[1], s[2], node_start[2], params.sample_step_m)
-            down = vertical_samples(g[0], g[1], samples[-1, 2], g[2], params.sample_step_m)
-            samples = np.vstack([up[:-1], samples, down[1:]])
-        return finish(samples, poses, found.decisions, obstacles, vehicle, params, payload_kg)
-    assert last is not None
-    return last
+    return None
 
 
-def _level_fallback(
-    checker: AirspaceChecker,
-    start: Point3,
-    goal: Sequence[float],
-    settings: SearchSettings,
-    climb_anywhere_over_start: bool,
-) -> SearchResult | None:
-    """The shortest level way round on the visibility graph of the envelopes, for when the
-    tangent-guided search boxes itself in: at the start's altitude, and, for a vehicle that
-    can climb over its start, also just under the ceiling, where few buildings still stand in
-    the way. The cheaper of the two in energy (the climb included) wins."""
-    rates = energy_rates(settings.vehicle, settings.payload_kg)
-    altitudes = [start[2]]
-    if climb_anywhere_over_start:
-        high = checker.ceiling_m - 1.0
-        if high > start[2] + 1.0:
-            altitudes.insert(0, high)
-    best: tuple[float, tuple[Point3, ...], float] | None = None
-    for altitude in altitudes:
-        # Each altitude gets a share of what is left: a level that is walled in can take
-        # long to prove so, and must not starve the other.
-        now = time.perf_counter()
-        share = min(settings.deadline, now + FALLBACK_SHARE * (settings.deadline - now))
-        path = shortest_level_path(
-            checker, (start[0], start[1]), (goal[0], goal[1]), altitude, TANGENT_CLEARANCE_M, share
-        )
-        if path is None:
-            continue
-        points = tuple((x, y, altitude) for x, y in path)
-        energy = (
-            sum(
-                rates.segment_wh(math.dist(a[:2], b[:2]), 0.0)
-                for a, b in itertools.pairwise(points)
-            )
-            + rates.segment_wh(0.0, altitude - start[2])
-            + rates.segment_wh(0.0, goal[2] - altitude)
-        )
-        if best is None or energy < best[0]:
-            best = (energy, points, altitude)
-    if best is None:
-        return None
-    _, points, altitude = best
-    decision = Decision(
-        "fly_around",
-        None,
-        f"shortest way round at {altitude:.1f} m on the "
-        "visibility graph of the envelopes (the tangent search was boxed in)",
+def _coinciding(leg: LegRequest) -> LegResult:
+    """The empty leg between a start and a goal that coincide."""
+    s, g = leg.start, leg.goal
+    return finish(
+        np.asarray([s, g], dtype=float),
+        (Configuration(*s), Configuration(*g)),
+        (Decision(DecisionAction.DIRECT, None, "the start and the goal coincide"),),
+        leg.obstacles,
+        leg.vehicle,
+        leg.params,
+        leg.payload_kg,
     )
-    return SearchResult(points, (decision,))

@@ -5,9 +5,9 @@ where the segment enters an envelope, push the fly-around or fly-over waypoints 
 envelope and try again; where it is clear, commit the segment (its P_a). Every state of that
 loop is (where we are, the pending stack), so the loop is a search over those states:
 
-- `strategy="paper"` follows the paper: depth first, candidates ordered by rules 1-4 and
+- `Strategy.PAPER` follows the paper: depth first, candidates ordered by rules 1-4 and
   Algorithm 3, backtracking to the next candidate only where one leads nowhere.
-- `strategy="energy"` (the default) is best first on energy spent plus the energy of the
+- `Strategy.ENERGY` (the default) is best first on energy spent plus the energy of the
   straight polyline through the pending targets, so it returns the cheapest of the candidate
   paths the paper's waypoints can make, not merely the first one found.
 
@@ -41,7 +41,7 @@ from core.leg.waypoints import (
     line_crossing,
     polygon_fly_around,
 )
-from core.model import Decision, FailureReason, Vehicle
+from core.model import Decision, DecisionAction, FailureReason, Strategy, Vehicle
 
 Point3 = tuple[float, float, float]
 
@@ -67,7 +67,7 @@ class SearchSettings:
     payload_kg: float
     cruise_altitude_m: float
     allow_fly_over: bool
-    strategy: str
+    strategy: Strategy
     deadline: float
     max_expansions: int = 4000
 
@@ -289,17 +289,19 @@ class LegSearch:
                 state,
                 points,
                 Decision(
-                    "fly_around",
+                    DecisionAction.FLY_AROUND,
                     building,
                     f"{'left' if side > 0 else 'right'} of {what} at {cruise_z:.1f} m",
                 ),
             )
-            key = self._paper_key(state, points, target) if self.s.strategy == "paper" else ()
+            key = (
+                self._paper_key(state, points, target) if self.s.strategy is Strategy.PAPER else ()
+            )
             around.append((key, child))
         around.sort(key=lambda item: item[0])
         over = self._fly_over(state, target, envelope, cruise_z, building)
         children = [child for _, child in around]
-        if over is not None and self.s.strategy == "paper" and around:
+        if over is not None and self.s.strategy is Strategy.PAPER and around:
             if self._paper_prefers_over(state, around[0][1], over, target):
                 children.insert(0, over)
             else:
@@ -365,7 +367,7 @@ class LegSearch:
                 state,
                 points,
                 Decision(
-                    "fly_around",
+                    DecisionAction.FLY_AROUND,
                     building,
                     f"{'left' if side > 0 else 'right'} of the building next to the start or goal",
                 ),
@@ -400,13 +402,13 @@ class LegSearch:
         if z_over >= ceiling:
             self.refusals.append(
                 Decision(
-                    "fly_over_refused",
+                    DecisionAction.FLY_OVER_REFUSED,
                     building,
                     f"would need {z_over:.1f} m, at or above the ceiling {ceiling:.1f} m",
                 )
             )
             return None
-        decision = Decision("fly_over", building, f"over the roof at {z_over:.1f} m")
+        decision = Decision(DecisionAction.FLY_OVER, building, f"over the roof at {z_over:.1f} m")
         pair = self._over_pair(envelope, p, target, z_over)
         if pair is not None and self._edge(p, pair[0]) is not None:
             return self._push_targets(state, pair, decision)
@@ -538,7 +540,7 @@ class LegSearch:
         closed: set[tuple[Any, ...]] = set()
         frontier: list[tuple[float, int, _State]] = []
         stack: list[_State] = []
-        best_first = self.s.strategy != "paper"
+        best_first = self.s.strategy is Strategy.ENERGY
 
         def push(state: _State) -> None:
             if best_first:

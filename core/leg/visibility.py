@@ -13,14 +13,18 @@ the waypoint search keeps.
 
 from __future__ import annotations
 
+import itertools
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
 from core.airspace.checker import AirspaceChecker, pull_taut
+from core.energy import energy_rates
+from core.leg.search import TANGENT_CLEARANCE_M, Point3, SearchResult
 from core.leg.waypoints import ellipse_polygon
+from core.model import Decision, DecisionAction, Vehicle
 
 Point2 = tuple[float, float]
 
@@ -37,6 +41,59 @@ MAX_EDGE_M = 250.0
 DENSE_NODES = 600
 """In a graph of more than DENSE_NODES nodes, the longest edge the search relaxes (the result
 is pulled taut with longer ones)."""
+FALLBACK_SHARE = 0.4
+"""Share of the remaining budget each altitude of `level_detour` may use."""
+
+
+def level_detour(
+    checker: AirspaceChecker,
+    start: Point3,
+    goal: Sequence[float],
+    vehicle: Vehicle,
+    payload_kg: float,
+    deadline: float,
+) -> SearchResult | None:
+    """The shortest level way round on the visibility graph of the envelopes, for when the
+    tangent-guided search boxes itself in, for a vehicle that can gain height over its start:
+    at the start's altitude, and also just under the ceiling, where few buildings still stand
+    in the way. The cheaper of the two in energy (the climb included) wins."""
+    rates = energy_rates(vehicle, payload_kg)
+    altitudes = [start[2]]
+    high = checker.ceiling_m - 1.0
+    if high > start[2] + 1.0:
+        altitudes.insert(0, high)
+    best: tuple[float, tuple[Point3, ...], float] | None = None
+    for altitude in altitudes:
+        # Each altitude gets a share of what is left: a level that is walled in can take
+        # long to prove so, and must not starve the other.
+        now = time.perf_counter()
+        share = min(deadline, now + FALLBACK_SHARE * (deadline - now))
+        path = shortest_level_path(
+            checker, (start[0], start[1]), (goal[0], goal[1]), altitude, TANGENT_CLEARANCE_M, share
+        )
+        if path is None:
+            continue
+        points = tuple((x, y, altitude) for x, y in path)
+        energy = (
+            sum(
+                rates.segment_wh(math.dist(a[:2], b[:2]), 0.0)
+                for a, b in itertools.pairwise(points)
+            )
+            + rates.segment_wh(0.0, altitude - start[2])
+            + rates.segment_wh(0.0, goal[2] - altitude)
+        )
+        if best is None or energy < best[0]:
+            best = (energy, points, altitude)
+    if best is None:
+        return None
+    _, points, altitude = best
+    decision = Decision(
+        DecisionAction.FLY_AROUND,
+        None,
+        f"shortest way round at {altitude:.1f} m on the "
+        "visibility graph of the envelopes (the tangent search was boxed in)",
+    )
+    return SearchResult(points, (decision,))
 
 
 def shortest_level_path(

@@ -12,7 +12,15 @@ from shapely.geometry import Point, Polygon, box
 from core.airspace.obstacles import ObstacleIndex
 from core.energy import path_energy_wh
 from core.leg.planner import plan_leg
-from core.model import Building, FailureReason, LegFailure, LegResult, PlanningParams, Vehicle
+from core.model import (
+    Building,
+    FailureReason,
+    LegFailure,
+    LegResult,
+    PlanningParams,
+    Strategy,
+    Vehicle,
+)
 from core.verify import verify_path, violations
 
 PARAMS = PlanningParams(
@@ -155,7 +163,7 @@ def test_paper_strategy_also_returns_verified_legs() -> None:
         )
         for i in range(4)
     ]
-    for strategy in ("paper", "energy"):
+    for strategy in (Strategy.PAPER, Strategy.ENERGY):
         result = _plan(towers, (0, 0, 0), (700, 0, 0), strategy=strategy)
         _assert_verified(result, towers, VTOL)
 
@@ -169,8 +177,8 @@ def test_energy_strategy_is_never_worse_than_the_paper() -> None:
         )
         for i in range(4)
     ]
-    paper = _plan(towers, (0, 0, 0), (700, 0, 0), strategy="paper")
-    energy = _plan(towers, (0, 0, 0), (700, 0, 0), strategy="energy")
+    paper = _plan(towers, (0, 0, 0), (700, 0, 0), strategy=Strategy.PAPER)
+    energy = _plan(towers, (0, 0, 0), (700, 0, 0), strategy=Strategy.ENERGY)
     assert isinstance(paper, LegResult) and isinstance(energy, LegResult)
     assert energy.energy_wh <= paper.energy_wh * 1.01
 
@@ -224,3 +232,8 @@ def test_coinciding_start_and_goal_is_an_empty_leg(vehicle: Vehicle) -> None:
 def test_fixed_wing_short_hop_climbs_instead_of_skimming_the_ground() -> None:
     result = _assert_verified(_plan([], (0, 0, 0), (1, 0, 0), FIXED_WING), [], FIXED_WING)
     assert result.report.max_altitude_m >= PARAMS.cruise_altitude_m - 1e-6
+
+
+def test_an_unknown_strategy_is_a_caller_error() -> None:
+    with pytest.raises(ValueError, match="unknown strategy"):
+        plan_leg((0, 0, 0), (300, 0, 0), ObstacleIndex([]), VTOL, PARAMS, strategy="greedy")  # type: ignore[arg-type]

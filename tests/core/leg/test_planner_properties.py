@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from bench.scenarios import Environment, generate_environment
 from core.airspace.obstacles import ObstacleIndex
 from core.leg.planner import plan_leg
-from core.model import LegFailure, LegResult, PlanningParams, Vehicle
+from core.model import LegFailure, LegResult, PlanningParams, Strategy, Vehicle
 from core.verify import verify_path, violations
 
 SCENES = settings(
@@ -49,7 +49,7 @@ def scenes(draw: st.DrawFn) -> tuple:
         allow_fly_over=draw(st.booleans()),
         time_budget_s=10.0,
     )
-    strategy = draw(st.sampled_from(["energy", "paper"]))
+    strategy = draw(st.sampled_from(list(Strategy)))
     return scenario, vehicle, params, strategy
 
 
