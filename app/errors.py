@@ -9,7 +9,8 @@ client never has to parse two error formats.
 from __future__ import annotations
 
 import logging
-from typing import Any
+from collections.abc import Mapping
+from typing import Any, ClassVar
 
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
@@ -151,12 +152,26 @@ class CityNotReady(ProblemError):
 
 
 class PlanningFailed(UnprocessableError):
-    """A leg or plan the planner could not produce; `code` comes from the planner's reason."""
+    """A leg or plan the planner could not produce; `code` comes from the planner's reason
+    (`app.planning.FAILURE_CODES`) and is one of `CODES`."""
 
     code = "no_path"
     title = "No safe path"
+    CODES: ClassVar[Mapping[str, str]] = {
+        "start_in_safety_zone": "the start is inside a building's safety zone",
+        "goal_in_safety_zone": "the goal is inside a building's safety zone",
+        "no_path": "no way round or over the buildings en route",
+        "no_room_to_climb_out": "a fixed-wing vehicle has no straight climb-out from the start "
+        "and no clear helix over it: move the pad away from the buildings beside it",
+        "no_room_to_glide_in": "a fixed-wing vehicle has no straight glide-in to the goal and "
+        "no clear helix over it: move the pad away from the buildings beside it",
+        "above_max_altitude": "the start or goal is above the ceiling",
+        "planning_timeout": "the planning time budget ran out",
+    }
 
     def __init__(self, code: str, detail: str, errors: list[ErrorItem] | None = None) -> None:
+        if code not in self.CODES:
+            raise ValueError(f"{code!r} is not a planning failure code")
         super().__init__(detail, errors)
         self.code = code
 

@@ -37,6 +37,8 @@ FAILURE_CODES = {
     FailureReason.START_IN_SAFETY_ZONE: "start_in_safety_zone",
     FailureReason.GOAL_IN_SAFETY_ZONE: "goal_in_safety_zone",
     FailureReason.BLOCKED: "no_path",
+    FailureReason.NO_ROOM_TO_CLIMB_OUT: "no_room_to_climb_out",
+    FailureReason.NO_ROOM_TO_GLIDE_IN: "no_room_to_glide_in",
     FailureReason.ABOVE_MAX_ALTITUDE: "above_max_altitude",
     FailureReason.BUDGET_EXHAUSTED: "planning_timeout",
 }

@@ -175,6 +175,12 @@ class FailureReason(enum.StrEnum):
     START_IN_SAFETY_ZONE = "start_in_safety_zone"
     GOAL_IN_SAFETY_ZONE = "goal_in_safety_zone"
     BLOCKED = "blocked"
+    """No way round or over the buildings en route (or none the vehicle can fly)."""
+    NO_ROOM_TO_CLIMB_OUT = "no_room_to_climb_out"
+    """A fixed-wing vehicle finds no straight climb-out from the start and no clear helix over
+    it: the pad is too close to the buildings beside it."""
+    NO_ROOM_TO_GLIDE_IN = "no_room_to_glide_in"
+    """Likewise at the goal: no straight glide-in and no clear helix over it."""
     ABOVE_MAX_ALTITUDE = "above_max_altitude"
     BUDGET_EXHAUSTED = "budget_exhausted"
 

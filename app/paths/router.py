@@ -37,6 +37,8 @@ def plan_path(body: PathRequest, paths: Paths) -> GeoJSONResponse:
     PLANNER_PLANNING_TIME_BUDGET_S (10 s by default; `planning_timeout` when it runs out, never a
     partial path). `options.safety_distance_m` must be one of PLANNER_SAFETY_DISTANCES_M (2, 5,
     10, 20 by default; else `unsupported_safety_distance`). Errors: `start_in_safety_zone`,
-    `goal_in_safety_zone`, `no_path`, `above_max_altitude`, `planning_timeout`,
-    `payload_exceeds_capacity`, `outside_city`, `city_not_found`, `vehicle_not_found`."""
+    `goal_in_safety_zone`, `no_path`, `no_room_to_climb_out` / `no_room_to_glide_in` (a
+    fixed-wing vehicle has no room at that end: move the pad), `above_max_altitude`,
+    `planning_timeout`, `payload_exceeds_capacity`, `outside_city`, `city_not_found`,
+    `vehicle_not_found`."""
     return GeoJSONResponse(paths.plan(body))

@@ -281,6 +281,18 @@ class AirspaceChecker:
             return False
         return all(k.samples_clear(samples) for k in self.keep_out)
 
+    def first_touched(self, samples: FloatArray) -> int | None:
+        """The envelope the first sample that is not clear is too close to (None when every
+        sample is clear, or the first one that is not is kept out by a keep-out only): names
+        the building a failure is about."""
+        hard = self.margins.hard_m
+        found = self.layer.first_point_conflict(samples, hard, hard, skip=self.exempt)
+        exact = (
+            self.layer.exact_samples_conflict(samples, self.exempt, hard) if self.exempt else None
+        )
+        hits = [hit for hit in (found, exact) if hit is not None]
+        return min(hits)[1] if hits else None
+
     # -- what stands in the way, for graphs round it -----------------------------------------
     def ellipses_near(
         self, start: Point2, goal: Point2, reach_m: float, altitude_m: float, extra_m: float

@@ -150,7 +150,7 @@ class Attempt:
             building = int(checker.layer.owner[index]) if index is not None else None
             return leg.failure(found.reason, found.message, building, found.decisions)
         flown, top_of_climb_m = self._waypoints(leg, found.points)
-        smoothed = self._smooth(leg, checker, flown)
+        smoothed = self._smooth(leg, checker, flown, room)
         if smoothed is None:
             if time.perf_counter() > leg.deadline:
                 return leg.out_of_time()
@@ -222,15 +222,25 @@ class Attempt:
         return dedupe(points), top_of_climb_m
 
     def _smooth(
-        self, leg: LegRequest, checker: AirspaceChecker, flown: list[Point3]
+        self, leg: LegRequest, checker: AirspaceChecker, flown: list[Point3], room: EndRoom
     ) -> tuple[FloatArray, tuple[Configuration, ...]] | None:
         """The flyable samples through the waypoints that the checker finds clear: a helix
         may turn either way and leave in any direction, so where the first one touches a
-        building beside the start or goal, the others are tried."""
+        building beside the start or goal, the others are tried (and `room` told where)."""
         for turn in HELIX_HEADINGS if self.has_helix else (0.0,):
             candidate = self._flyable(leg, flown, turn)
-            if candidate is not None and checker.samples_clear(candidate[0]):
+            if candidate is None:
+                continue
+            if checker.samples_clear(candidate[0]):
                 return candidate
+            if self.has_helix:
+                room.record_touching(
+                    checker,
+                    candidate[0],
+                    leg.params.cruise_altitude_m,
+                    helix_over_start=self.take_off is TakeOff.HELIX,
+                    helix_over_goal=self.landing is Landing.HELIX,
+                )
         return None
 
     def _flyable(

@@ -4,19 +4,23 @@ A fixed-wing vehicle leaves its start on a straight climb within its pitch limit
 (shortest), or in a helix over the start where none does (climbing turns of its turning
 radius); it reaches its goal likewise. Searching for a straight climb-out or glide-in where no
 slope fits in any direction only wastes the budget, so the planner looks first
-(`EndRoom.survey`) and skips those attempts.
+(`EndRoom.survey`) and skips those attempts. What the attempts then show about the helices
+(`EndRoom.record_touching`) tells a leg that fails for want of room at an end
+(`no_room_to_climb_out`, `no_room_to_glide_in`) from one blocked en route.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+
+import numpy as np
 
 from core.airspace.checker import OVER_TOP_M, AirspaceChecker, Margins, hard_margin_m
 from core.airspace.obstacles import EnvelopeLayer
 from core.leg.search import SLOPE_USE
-from core.model import PlanningParams, Vehicle
+from core.model import FailureReason, FloatArray, LegFailure, PlanningParams, Vehicle
 
 SLOPE_DIRECTIONS = 16
 """Directions (evenly spread) in which a straight slope is tried."""
@@ -49,13 +53,38 @@ def slope_fits(
 
 
 @dataclass
+class _HelixEvidence:
+    """What the helices tried over one end showed."""
+
+    tried: int = 0
+    clear: bool = False
+    building: int | None = None
+    """Index of the building the last touching helix came too close to."""
+
+    def add(self, checker: AirspaceChecker, part: FloatArray) -> None:
+        self.tried += 1
+        if checker.samples_clear(part):
+            self.clear = True
+            return
+        envelope = checker.first_touched(part)
+        if envelope is not None:
+            self.building = int(checker.layer.owner[envelope])
+
+
+@dataclass
 class EndRoom:
-    """What is known about room at the ends of one leg: whether a straight climb-out from the
-    start and a straight glide-in to the goal fit (always, for a vertical take-off vehicle,
-    which needs neither)."""
+    """What is known about room at the ends of one fixed-wing leg: whether a straight climb-out
+    from the start and a straight glide-in to the goal fit (always, for a vertical take-off
+    vehicle, which needs neither), and what the helices tried over each end showed.
+
+    An end has no room when no straight slope fits there and every helix tried over it came
+    too close to a building before reaching cruise altitude (at least one having been tried):
+    a leg that fails for that reason says which end, so an operator knows to move the pad."""
 
     climb_slope: bool = True
     glide_slope: bool = True
+    climb_helices: _HelixEvidence = field(default_factory=_HelixEvidence)
+    glide_helices: _HelixEvidence = field(default_factory=_HelixEvidence)
 
     @classmethod
     def survey(
@@ -78,3 +107,57 @@ class EndRoom:
             climb_slope=slope_fits(checker, start, cruise, vehicle, climbing=True),
             glide_slope=slope_fits(checker, goal, cruise, vehicle, climbing=False),
         )
+
+    def record_touching(
+        self,
+        checker: AirspaceChecker,
+        samples: FloatArray,
+        cruise_m: float,
+        *,
+        helix_over_start: bool,
+        helix_over_goal: bool,
+    ) -> None:
+        """Note where a flyable path with a helix over an end came too close to a building:
+        in its climb over the start (the samples before it first reaches cruise altitude), in
+        its descent over the goal (after it last leaves it), or elsewhere."""
+        at_cruise = np.flatnonzero(samples[:, 2] >= cruise_m - 1e-6)
+        if len(at_cruise) == 0:
+            return
+        if helix_over_start:
+            self.climb_helices.add(checker, samples[: at_cruise[0] + 1])
+        if helix_over_goal:
+            self.glide_helices.add(checker, samples[at_cruise[-1] :])
+
+    @property
+    def no_room_to_climb_out(self) -> bool:
+        helices = self.climb_helices
+        return not self.climb_slope and helices.tried > 0 and not helices.clear
+
+    @property
+    def no_room_to_glide_in(self) -> bool:
+        helices = self.glide_helices
+        return not self.glide_slope and helices.tried > 0 and not helices.clear
+
+    def explain(self, blocked: LegFailure, building_ids: Sequence[str]) -> LegFailure:
+        """`blocked` (the last attempt's failure), or, where an end showed no room, the
+        failure that names that end and the building beside it."""
+        if blocked.reason is not FailureReason.BLOCKED:
+            return blocked
+        climb, glide = self.no_room_to_climb_out, self.no_room_to_glide_in
+        if climb:
+            reason, building = FailureReason.NO_ROOM_TO_CLIMB_OUT, self.climb_helices.building
+            message = (
+                "no room to climb out of the start: no straight climb to cruise altitude fits "
+                "in any direction and every helix over it comes too close to a building"
+                + (" (nor to glide in to the goal)" if glide else "")
+            )
+        elif glide:
+            reason, building = FailureReason.NO_ROOM_TO_GLIDE_IN, self.glide_helices.building
+            message = (
+                "no room to glide in to the goal: no straight glide from cruise altitude fits "
+                "in any direction and every helix over it comes too close to a building"
+            )
+        else:
+            return blocked
+        building_id = building_ids[building] if building is not None else None
+        return LegFailure(reason, message, building_id, blocked.decisions)

@@ -15,6 +15,9 @@
       searches with a wider margin.
 3. Verify the sampled path with the independent verifier against the real prisms; a path that
    fails it is a bug and raises `UnsafePathError`, it is never returned.
+4. Where every attempt failed, say why: blocked en route, or, for a fixed-wing vehicle, no room
+   to climb out of the start or to glide in to the goal (`core.leg.ends`), so that an operator
+   knows to move the pad.
 
 Whether anything is clear is asked of one airspace checker per attempt
 (`core.airspace.checker`); one deadline, from the caller's budget, bounds every step.
@@ -82,7 +85,7 @@ def plan_leg(
             return outcome
         last = outcome
     assert last is not None, "every leg has at least one attempt"
-    return last
+    return room.explain(last, obstacles.building_ids)
 
 
 def _request(

@@ -10,9 +10,14 @@ import numpy as np
 import pytest
 from fastapi.testclient import TestClient
 
+from app.errors import PlanningFailed
+from app.planning import FAILURE_CODES
+from core.model import FailureReason
 from tests.app.helpers import (
     assert_problem,
+    box,
     city_with_buildings,
+    collection,
     grid_city,
     lonlat,
     min_clearance_m,
@@ -60,6 +65,8 @@ def test_path_is_a_verified_line_string(client: TestClient, city: dict[str, Any]
     assert properties["length_m"] == pytest.approx(steps.sum(), rel=0.01)
     assert properties["energy_wh"] > 0 and properties["duration_s"] > 0
     assert isinstance(properties["decisions"], list)
+    actions = {"direct", "fly_around", "fly_over", "fly_over_refused"}
+    assert all(decision["action"] in actions for decision in properties["decisions"])
     assert min_clearance_m(coordinates, city["document"]) >= 5.0 - 0.01
 
 
@@ -83,6 +90,49 @@ def test_start_and_goal_inside_buildings(client: TestClient, city: dict[str, Any
         422,
         "goal_in_safety_zone",
     )
+
+
+def _yard(name: str) -> list[dict[str, Any]]:
+    """Four 40 m walls round a 30 m x 30 m yard at the city centre: a vertical take-off
+    vehicle climbs out of it, a fixed-wing one (turning radius 10 m) has no room."""
+    half, wall = 15.0, 10.0
+    walls = [
+        (-half - wall, half, 2 * (half + wall), wall),
+        (-half - wall, -half - wall, 2 * (half + wall), wall),
+        (-half - wall, -half, wall, 2 * half),
+        (half, -half, wall, 2 * half),
+    ]
+    return [
+        {
+            "type": "Feature",
+            "id": f"{name}-{i}",
+            "geometry": {"type": "Polygon", "coordinates": box(x, y, width, depth)},
+            "properties": {"height": 40.0},
+        }
+        for i, (x, y, width, depth) in enumerate(walls)
+    ]
+
+
+@pytest.mark.parametrize(
+    ("start_x", "goal_x", "code"),
+    [(0.0, 600.0, "no_room_to_climb_out"), (600.0, 0.0, "no_room_to_glide_in")],
+)
+def test_a_fixed_wing_vehicle_is_told_which_end_has_no_room(
+    client: TestClient, start_x: float, goal_x: float, code: str
+) -> None:
+    city_id = city_with_buildings(client, collection(*_yard("yard")))
+    wing = client.post("/v1/vehicles", json={"name": "wing", "vertical_takeoff": False})
+    body = {
+        "city_id": city_id,
+        "vehicle_id": wing.json()["id"],
+        "start": lonlat(start_x, 0.0),
+        "goal": lonlat(goal_x, 0.0),
+    }
+    problem = assert_problem(client.post("/v1/paths", json=body), 422, code)
+    assert problem["errors"][0]["reason"] == code
+    assert problem["errors"][0]["id"].startswith("yard-")
+    drone = client.post("/v1/vehicles", json={"name": "drone"}).json()["id"]
+    assert client.post("/v1/paths", json={**body, "vehicle_id": drone}).status_code == 200
 
 
 def test_above_the_ceiling(client: TestClient, city: dict[str, Any]) -> None:
@@ -195,3 +245,8 @@ def test_index_still_building_answers_503(
             break
         time.sleep(0.05)
     assert response.status_code == 200, response.text
+
+
+def test_every_failure_reason_has_a_catalogued_code() -> None:
+    assert set(FAILURE_CODES) == set(FailureReason)
+    assert set(FAILURE_CODES.values()) <= set(PlanningFailed.CODES)

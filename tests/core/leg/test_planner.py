@@ -237,3 +237,44 @@ def test_fixed_wing_short_hop_climbs_instead_of_skimming_the_ground() -> None:
 def test_an_unknown_strategy_is_a_caller_error() -> None:
     with pytest.raises(ValueError, match="unknown strategy"):
         plan_leg((0, 0, 0), (300, 0, 0), ObstacleIndex([]), VTOL, PARAMS, strategy="greedy")  # type: ignore[arg-type]
+
+
+def _yard(cx: float, cy: float, name: str) -> list[Building]:
+    """Four 40 m walls round a 30 m x 30 m yard centred on (cx, cy): lower than the cruise
+    altitude, so a vertical take-off vehicle climbs out of it, but closed to every straight
+    slope and too small for the helix of a 10 m turning radius."""
+    half, wall = 15.0, 10.0
+    outlines = [
+        box(cx - half - wall, cy + half, cx + half + wall, cy + half + wall),
+        box(cx - half - wall, cy - half - wall, cx + half + wall, cy - half),
+        box(cx - half - wall, cy - half, cx - half, cy + half),
+        box(cx + half, cy - half, cx + half + wall, cy + half),
+    ]
+    return [Building(outline, 40.0, f"{name}-{i}") for i, outline in enumerate(outlines)]
+
+
+def test_a_fixed_wing_pad_in_a_yard_has_no_room_to_climb_out() -> None:
+    walls = _yard(0.0, 0.0, "yard")
+    result = _plan(walls, (0, 0, 0), (600, 0, 0), FIXED_WING)
+    assert isinstance(result, LegFailure), result
+    assert result.reason is FailureReason.NO_ROOM_TO_CLIMB_OUT
+    assert result.building_id is not None and result.building_id.startswith("yard-")
+    _assert_verified(_plan(walls, (0, 0, 0), (600, 0, 0)), walls, VTOL)
+
+
+def test_a_fixed_wing_goal_in_a_yard_has_no_room_to_glide_in() -> None:
+    walls = _yard(600.0, 0.0, "yard")
+    result = _plan(walls, (0, 0, 0), (600, 0, 0), FIXED_WING)
+    assert isinstance(result, LegFailure), result
+    assert result.reason is FailureReason.NO_ROOM_TO_GLIDE_IN
+    assert result.building_id is not None and result.building_id.startswith("yard-")
+
+
+def test_a_fixed_wing_goal_walled_in_above_the_ceiling_is_blocked_en_route() -> None:
+    ring = Polygon(
+        Point(0, 0).buffer(120).exterior.coords, [Point(0, 0).buffer(60).exterior.coords]
+    )
+    tower = Building(ring, 150.0, "ring")
+    result = _plan([tower], (400, 0, 0), (0, 0, 0), FIXED_WING)
+    assert isinstance(result, LegFailure)
+    assert result.reason is FailureReason.BLOCKED
