@@ -31,7 +31,7 @@ from app.paths.schemas import VehicleChoice
 from app.resources import Resources
 from app.settings import Settings
 from app.vehicles.service import VehicleService
-from core.model import FailureReason, Vehicle
+from core import FailureReason, Vehicle
 
 FAILURE_CODES = {
     FailureReason.START_IN_SAFETY_ZONE: "start_in_safety_zone",

@@ -44,9 +44,7 @@ from app.errors import (
     TooManyVertices,
 )
 from app.resources import Resources
-from core.airspace.envelope import fit_envelope
-from core.airspace.obstacles import ObstacleIndex
-from core.model import Building
+from core import Building, ObstacleIndex, fit_envelope
 
 INDEX_RETRY_AFTER_S = 5
 """Retry-After (s) when a city version's obstacle index is still being built."""

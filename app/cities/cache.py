@@ -21,7 +21,7 @@ from typing import TYPE_CHECKING
 from app.cities.projection import LocalProjection
 
 if TYPE_CHECKING:
-    from core.airspace.obstacles import ObstacleIndex
+    from core import ObstacleIndex
 
 
 @dataclass(frozen=True)

@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 
 from app.cities.projection import LocalProjection
-from core.model import FloatArray
+from core import FloatArray
 
 LONLAT_DECIMALS = 8
 """About 1 mm: rounding never moves a sample measurably closer to a building."""

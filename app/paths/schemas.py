@@ -8,7 +8,7 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from app.common.geojson import ALTITUDE_REFERENCE, Geometry, Position
 from app.vehicles.schemas import VehicleProfile
-from core.model import PlanningParams
+from core import PlanningParams
 
 _P = PlanningParams()
 

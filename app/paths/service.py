@@ -26,8 +26,7 @@ from app.planning import (
     prepare_layer,
 )
 from app.resources import Resources
-from core.leg.planner import plan_leg
-from core.model import LegFailure, PlanningParams, PlanningTimeoutError
+from core import LegFailure, PlanningParams, PlanningTimeoutError, plan_leg
 
 
 class PathService:

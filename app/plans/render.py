@@ -7,7 +7,7 @@ from typing import Any
 from app.cities.projection import LocalProjection
 from app.common.geojson import ALTITUDE_REFERENCE
 from app.paths.geometry import line_string, point
-from core.routing.types import DeliveryPlan
+from core import DeliveryPlan
 
 STOP_KINDS = {"depot": "depot", "customer": "customer", "station": "charging_station"}
 

@@ -9,7 +9,7 @@ from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 from app.common.geojson import ALTITUDE_REFERENCE, Feature, GroundPosition
 from app.paths.schemas import LegOptions, VehicleChoice
-from core.routing.engine import DEFAULT_METHOD, METHODS
+from core import DEFAULT_METHOD, METHODS
 
 PlanStatus = Literal["complete", "partial", "infeasible"]
 

@@ -37,10 +37,16 @@ from app.plans.models import PlanRecord
 from app.plans.repository import PlanRepository
 from app.plans.schemas import PlanRequest
 from app.resources import Resources
-from core.leg.planner import VERIFY_SLACK_M
-from core.model import PlanningParams, PlanningTimeoutError
-from core.routing import plan_deliveries
-from core.routing.types import ChargingStation, Customer, DeliveryJob, RoutingOptions
+from core import (
+    ChargingStation,
+    Customer,
+    DeliveryJob,
+    PlanningParams,
+    PlanningTimeoutError,
+    RoutingOptions,
+    check_stop,
+    plan_deliveries,
+)
 
 
 @dataclass(frozen=True)
@@ -172,15 +178,14 @@ class PlanService:
         model, radius = context.model, self.resources.settings.max_city_radius_m
         depot_x, depot_y, _ = local_point(model, request.depot, radius, "depot")
         safety_m = request.options.safety_distance_m
-        clearance, nearest = model.index.clearance((depot_x, depot_y, 0.0), safety_m + 1.0)
-        if clearance < safety_m + VERIFY_SLACK_M:
-            building_id = model.index.buildings[nearest].id if nearest is not None else None
+        depot = check_stop(model.index, (depot_x, depot_y, 0.0), safety_m)
+        if not depot.usable:
             raise DepotInSafetyZone(
-                f"the depot is {clearance:.2f} m from building {building_id!r}, inside the "
-                f"safety distance of {safety_m:g} m",
+                f"the depot is {depot.clearance_m:.2f} m from building {depot.building_id!r}, "
+                f"inside the safety distance of {safety_m:g} m",
                 [
                     ErrorItem(
-                        id=building_id,
+                        id=depot.building_id,
                         reason="depot_in_safety_zone",
                         message="depot inside a building's safety zone",
                     )

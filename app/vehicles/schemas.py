@@ -9,7 +9,7 @@ from typing import Annotated
 from pydantic import BaseModel, ConfigDict, Field, StrictBool
 
 from app.common.pagination import PageMeta
-from core.model import Vehicle
+from core import Vehicle
 
 _D = Vehicle()
 

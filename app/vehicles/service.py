@@ -9,7 +9,7 @@ from app.errors import ErrorItem, InvalidVehicle, VehicleNotFound
 from app.vehicles.models import VehicleRecord
 from app.vehicles.repository import VehicleRepository
 from app.vehicles.schemas import VehicleCreate, VehicleOut, VehiclePage, VehicleProfile
-from core.model import Vehicle
+from core import Vehicle
 
 PROFILE_FIELDS = tuple(VehicleProfile.model_fields)
 

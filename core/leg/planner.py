@@ -32,6 +32,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from core.airspace.obstacles import ObstacleIndex
+from core.airspace.stops import check_stop
 from core.leg.attempts import LegRequest, attempts_for
 from core.leg.ends import EndRoom
 from core.leg.flyable import finish
@@ -46,10 +47,6 @@ from core.model import (
     Strategy,
     Vehicle,
 )
-
-VERIFY_SLACK_M = 0.2
-"""Extra distance a start or goal must keep beyond r, so that the verifier's conservative
-bound (it densifies the path and subtracts half its spacing) still passes next to it."""
 
 
 def plan_leg(
@@ -137,13 +134,13 @@ def _refusal(leg: LegRequest) -> LegFailure | None:
                 FailureReason.ABOVE_MAX_ALTITUDE,
                 f"the {name} is above the ceiling of {params.max_altitude_m} m",
             )
-        clearance, nearest = leg.obstacles.clearance(point, r + 1.0)
-        if clearance < r + VERIFY_SLACK_M:
-            return leg.failure(
+        stop = check_stop(leg.obstacles, point, r)
+        if not stop.usable:
+            return LegFailure(
                 reason,
-                f"the {name} is {clearance:.2f} m from a building, "
+                f"the {name} is {stop.clearance_m:.2f} m from a building, "
                 f"inside the safety distance of {r} m",
-                nearest,
+                stop.building_id,
             )
     return None
 

@@ -1,6 +1,7 @@
 """The layering of the house, read from the source: core/ is a pure library (it never imports the
-web framework, the database, settings or does file I/O), and only the airspace checker asks the
-envelopes whether something is clear. These tests read every module's imports and calls, so they
+web framework, the database, settings, the benchmarks or does file I/O), the app imports it
+from its top level only, and only the airspace checker asks the envelopes whether something is
+clear. These tests read every module's imports and calls, so they
 fail when one slips in."""
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[2]
 CORE = ROOT / "core"
 BASELINES = ROOT / "bench" / "baselines"
+APP = ROOT / "app"
 FORBIDDEN_MODULES = {
     "fastapi",
     "starlette",
@@ -28,6 +30,8 @@ FORBIDDEN_MODULES = {
     "shutil",
     "requests",
     "httpx",
+    "bench",
+    "tests",
 }
 FORBIDDEN_CALLS = {"open"}
 
@@ -99,3 +103,39 @@ def test_the_raw_query_check_catches_one(tmp_path: Path) -> None:
     module = tmp_path / "search.py"
     module.write_text("def f(layer):\n    return layer.containing((0, 0, 0), 1.0, 1.0)\n")
     assert len(_raw_queries(module)) == 1
+
+
+def _core_internals(path: Path) -> list[str]:
+    """Imports of core's subpackages or modules (anything but `core` itself)."""
+    tree = ast.parse(path.read_text(), filename=str(path))
+    found = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom):
+            names = [node.module or ""]
+        elif isinstance(node, ast.Import):
+            names = [alias.name for alias in node.names]
+        else:
+            continue
+        found += [f"{path.name}:{node.lineno} imports {n}" for n in names if n.startswith("core.")]
+    return found
+
+
+def test_the_app_imports_the_core_from_its_top_level_only() -> None:
+    modules = sorted(APP.rglob("*.py"))
+    assert len(modules) >= 20
+    assert [v for path in modules for v in _core_internals(path)] == []
+
+
+def test_the_core_internals_check_catches_one(tmp_path: Path) -> None:
+    module = tmp_path / "service.py"
+    module.write_text(
+        "from core.leg.planner import plan_leg\nimport core.model\nfrom core import x\n"
+    )
+    assert len(_core_internals(module)) == 2
+
+
+def test_every_public_name_of_the_core_is_exported() -> None:
+    import core
+
+    assert sorted(core.__all__) == sorted(set(core.__all__))
+    assert all(hasattr(core, name) for name in core.__all__)

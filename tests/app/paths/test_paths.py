@@ -12,7 +12,7 @@ from fastapi.testclient import TestClient
 
 from app.errors import PlanningFailed
 from app.planning import FAILURE_CODES
-from core.model import FailureReason
+from core import FailureReason
 from tests.app.helpers import (
     assert_problem,
     box,
