@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from core.airspace.checker import AirspaceChecker, Margins
+from core.airspace.checker import AirspaceChecker, KeepOut, Margins
 from core.airspace.obstacles import EnvelopeLayer, ObstacleIndex
 from core.leg.ends import EndRoom
 from core.leg.flyable import configurations, dedupe, finish, flyable_samples, vertical_samples
@@ -89,6 +89,8 @@ class LegRequest:
     strategy: Strategy
     deadline: float
     """time.perf_counter() at which the budget runs out."""
+    keep_out: tuple[KeepOut, ...] = ()
+    """Airspace to keep out of besides the buildings (every checker of the leg holds it)."""
 
     @property
     def layer(self) -> EnvelopeLayer:
@@ -142,7 +144,7 @@ class Attempt:
             leg.params.sample_step_m, self.margin_radii * leg.vehicle.min_turn_radius_m
         )
         checker = AirspaceChecker.for_leg(
-            leg.layer, margins, leg.params.max_altitude_m, leg.start, leg.goal
+            leg.layer, margins, leg.params.max_altitude_m, leg.start, leg.goal, leg.keep_out
         )
         found = self._search(leg, checker)
         if isinstance(found, SearchFailure):

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from core.airspace.checker import OVER_TOP_M, AirspaceChecker, Margins, hard_margin_m
+from core.airspace.checker import OVER_TOP_M, AirspaceChecker, KeepOut, Margins, hard_margin_m
 from core.airspace.obstacles import EnvelopeLayer
 from core.leg.search import SLOPE_USE
 from core.model import FailureReason, FloatArray, LegFailure, PlanningParams, Vehicle
@@ -94,13 +94,17 @@ class EndRoom:
         goal: Sequence[float],
         vehicle: Vehicle,
         params: PlanningParams,
+        keep_out: Sequence[KeepOut] = (),
     ) -> EndRoom:
         if vehicle.vertical_takeoff:
             return cls()
         hard = hard_margin_m(params.sample_step_m)
         margin = hard + SLOPE_MARGIN_RADII * vehicle.min_turn_radius_m
         checker = AirspaceChecker(
-            layer, Margins(margin, margin, hard + OVER_TOP_M), params.max_altitude_m
+            layer,
+            Margins(margin, margin, hard + OVER_TOP_M),
+            params.max_altitude_m,
+            keep_out=keep_out,
         )
         cruise = params.cruise_altitude_m
         return cls(

@@ -31,6 +31,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from core.airspace.checker import KeepOut
 from core.airspace.obstacles import ObstacleIndex
 from core.airspace.stops import check_stop
 from core.leg.attempts import LegRequest, attempts_for
@@ -58,6 +59,7 @@ def plan_leg(
     payload_kg: float = 0.0,
     *,
     strategy: Strategy = Strategy.ENERGY,
+    keep_out: Sequence[KeepOut] = (),
 ) -> LegResult | LegFailure:
     """Plan a leg from `start` to `goal` ((x, y, z) local metres, z above the ground) within
     `params.time_budget_s`.
@@ -67,14 +69,19 @@ def plan_leg(
     or a `LegFailure` with the reason and the building involved; never a path that fails
     verification. Raises ValueError for a request no city could satisfy (a payload over the
     vehicle's maximum, non-finite or underground points, an unknown strategy).
+
+    `keep_out` is airspace to keep out of besides the buildings (`core.airspace.checker.
+    KeepOut`: restriction volumes active while the leg is flown, the outside of the city's
+    coverage); every attempt's checker holds it. Independent verification covers the
+    buildings only.
     """
-    leg = _request(start, goal, obstacles, vehicle, params, payload_kg, strategy)
+    leg = _request(start, goal, obstacles, vehicle, params, payload_kg, strategy, keep_out)
     refusal = _refusal(leg)
     if refusal is not None:
         return refusal
     if math.dist(leg.start, leg.goal) < 1e-6:
         return _coinciding(leg)
-    room = EndRoom.survey(leg.layer, leg.start, leg.goal, vehicle, params)
+    room = EndRoom.survey(leg.layer, leg.start, leg.goal, vehicle, params, leg.keep_out)
     last: LegFailure | None = None
     for attempt in attempts_for(leg, room):
         outcome = attempt.fly(leg, room)
@@ -93,6 +100,7 @@ def _request(
     params: PlanningParams,
     payload_kg: float,
     strategy: Strategy | str,
+    keep_out: Sequence[KeepOut],
 ) -> LegRequest:
     """The checked request, with its deadline (the budget starts now)."""
     deadline = time.perf_counter() + params.time_budget_s
@@ -117,6 +125,7 @@ def _request(
         payload_kg,
         chosen,
         deadline,
+        tuple(keep_out),
     )
 
 
