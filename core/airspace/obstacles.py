@@ -238,19 +238,6 @@ class EnvelopeLayer:
             self.b[idx, None] + grow_m,
         )
 
-    def first_segment_conflict(
-        self,
-        p0: Sequence[float],
-        p1: Sequence[float],
-        grow_m: float,
-        grow_top_m: float,
-        skip: Iterable[int] = (),
-    ) -> SegmentConflict | None:
-        """The first envelope (grown by `grow_m`, tops raised by `grow_top_m`) the straight 3D
-        segment p0 -> p1 enters, or None. Envelopes in `skip` are ignored."""
-        conflicts = self.segment_conflicts(p0, p1, grow_m, grow_top_m, skip)
-        return conflicts[0] if conflicts else None
-
     def segment_conflicts(
         self,
         p0: Sequence[float],

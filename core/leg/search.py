@@ -11,11 +11,12 @@ loop is (where we are, the pending stack), so the loop is a search over those st
   straight polyline through the pending targets, so it returns the cheapest of the candidate
   paths the paper's waypoints can make, not merely the first one found.
 
-Segments are straight here; `core.leg.planner` turns the waypoints into a flyable 3D Dubins path
-and checks it again. Envelopes are grown by a search margin so that the rounding of corners by
-the Dubins turns stays outside the real envelope. Each edge changes height only near one end
-(climbing just before a fly-over point, descending just before a lower target), at a slope
-below the vehicle's limit, so that the Dubins path has room for its vertical arcs.
+Segments are straight here; `core.leg.flyable` turns the waypoints into a flyable 3D Dubins path
+and the attempt checks it again. Whether a segment or a waypoint is clear is the airspace
+checker's rule (`core.airspace.checker`), with its search margin, so that the rounding of
+corners by the Dubins turns stays outside the real envelope. Each edge changes height only
+near one end (climbing just before a fly-over point, descending just before a lower target),
+at a slope below the vehicle's limit, so that the Dubins path has room for its vertical arcs.
 """
 
 from __future__ import annotations
@@ -112,7 +113,8 @@ class SearchFailure:
 
 
 class LegSearch:
-    """One search for one leg; create, then call `run()` once."""
+    """One search for one leg; create, then call `run()` once. `checker` decides what is clear
+    (and holds the margins, the exemptions near the ends and the ceiling)."""
 
     def __init__(
         self,

@@ -74,7 +74,6 @@ def test_the_check_catches_a_forbidden_import(tmp_path: Path) -> None:
 ENVELOPE_QUERIES = {
     "containing",
     "segment_conflicts",
-    "first_segment_conflict",
     "first_point_conflict",
     "exact_segment_conflict",
     "exact_samples_conflict",
