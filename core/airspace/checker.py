@@ -148,7 +148,7 @@ def pull_taut(
 
 class AirspaceChecker:
     """Whether points, segments and flown samples are clear (the module docstring states the
-    rules). Cheap to make; holds no state between queries, so one may be shared by threads."""
+    rules). Cheap to make, and keeps no state of its own between queries."""
 
     def __init__(
         self,
