@@ -45,7 +45,7 @@ from app.plans.service import PlanService
 from app.resources import Resources, build_resources
 from app.settings import Settings
 from app.views.service import ViewService
-from core.mission.items import ReleaseMechanism
+from core import ReleaseMechanism
 
 cli = typer.Typer(
     name="python -m app",

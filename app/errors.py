@@ -345,7 +345,8 @@ class CityNotReady(ProblemError):
 
 
 class PlanningFailed(UnprocessableError):
-    """A leg or plan the planner could not produce; `code` comes from the planner's reason."""
+    """A leg or plan the planner could not produce; `code` comes from the planner's reason
+    (`app.planning.FAILURE_CODES`), each registered in the catalogue below."""
 
     code = "no_path"
     title = "No safe path"
@@ -379,6 +380,22 @@ register_problem(
     "The goal lies inside a building's safety zone (footprint grown by the safety distance); "
     "`errors` names the building.",
     "Move the goal out of the zone, or end above the roof with a height.",
+)
+register_problem(
+    "no_room_to_climb_out",
+    422,
+    "A fixed-wing vehicle has no room to climb out of the start",
+    "No straight climb-out from the start fits within the vehicle's pitch limit, and no clear "
+    "helix over it; `errors` names the building in the way.",
+    "Move the pad away from the buildings beside it, or fly a vertical take-off vehicle.",
+)
+register_problem(
+    "no_room_to_glide_in",
+    422,
+    "A fixed-wing vehicle has no room to glide in to the goal",
+    "No straight glide-in to the goal fits within the vehicle's descent limit, and no clear "
+    "helix over it; `errors` names the building in the way.",
+    "Move the pad away from the buildings beside it, or fly a vertical take-off vehicle.",
 )
 register_problem(
     "above_max_altitude",

@@ -15,8 +15,7 @@ from app.db.migrate import head_revision
 from app.idempotency.service import PurgeClock
 from app.ops.metrics import Metrics
 from app.settings import Settings
-from core.leg_planner import plan_leg
-from core.routing.plan import LegPlanner
+from core import LegPlanner, plan_leg
 
 
 @dataclass

@@ -35,9 +35,9 @@ import numpy as np
 
 from app.cities.projection import LocalProjection
 from bench.server import AUTH, serve
-from core.leg_planner import plan_leg
+from core.airspace.obstacles import ObstacleIndex
+from core.leg.planner import plan_leg
 from core.model import Building, PlanningParams, Vehicle
-from core.obstacles import ObstacleIndex
 
 CENTER = (24.9384, 60.1699)
 PROJECTION = LocalProjection(*CENTER)

@@ -21,8 +21,8 @@ import numpy as np
 
 from app.cities.projection import LocalProjection
 from bench.http_paths import CENTER, free_pairs, to_geojson
+from bench.scenarios import table3_instance
 from bench.server import AUTH, serve
-from core.scenarios import table3_instance
 
 DELIVERIES = 20
 

@@ -24,10 +24,10 @@ import shapely
 from shapely.geometry import shape
 
 from bench.tokyo_plan import pick_depot, street_points
+from core.airspace.obstacles import ObstacleIndex
 from core.mission.items import MissionOptions, MissionStop, StopKind, build_mission
 from core.mission.thinning import ThinningOptions
 from core.model import Building, PlanningParams, Vehicle
-from core.obstacles import ObstacleIndex
 from core.routing import Customer, DeliveryJob, RoutingOptions, plan_deliveries
 
 DATA = Path(__file__).resolve().parents[1] / ".." / "shared" / "data"

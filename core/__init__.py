@@ -1,5 +1,136 @@
 """The planning core: pure computation on dataclasses and numpy arrays.
 
 No web framework, database, settings or file I/O lives here (a test enforces it). Every planner
-call takes an explicit time budget.
+call takes an explicit time budget. This module is the public API: the service imports from
+here only (a test enforces that too); the subpackages are the core's own business.
+
+- One leg: `plan_leg(start, goal, obstacles, vehicle, params, payload_kg)` -> `LegResult` or
+  `LegFailure` (`core.leg`).
+- Many stops: `plan_deliveries(job, obstacles, vehicle, params, options)` -> `DeliveryPlan`
+  (`core.routing`).
+- The sky: `ObstacleIndex(buildings)`, built once per set of buildings; `AirspaceChecker`, the
+  one rule of what is clear (`core.airspace`); `check_stop`, whether a point is usable as a stop.
+- The independent check: `verify_path` and `violations` against the real prisms.
+- Coverage: the area outside which nothing is known (`core.airspace.coverage`).
+- Missions an autopilot flies: `build_mission`, safe thinning (`core.mission`).
 """
+
+from core.airspace.checker import AirspaceChecker, KeepOut, Margins, hard_margin_m, pull_taut
+from core.airspace.coverage import Coverage, building_coverage, path_exit, points_outside, polygonal
+from core.airspace.envelope import Envelope, fit_envelope, fit_envelopes
+from core.airspace.obstacles import EnvelopeLayer, ObstacleIndex, building_envelopes
+from core.airspace.stops import StopCheck, check_stop
+from core.energy import energy_rates, path_energy_wh, path_length_m
+from core.leg.planner import plan_leg
+from core.mission.items import (
+    WINCH_RATE_MPS,
+    ItemKind,
+    Mission,
+    MissionItem,
+    MissionOptions,
+    MissionStop,
+    MissionStopKind,
+    ReleaseMechanism,
+    build_mission,
+)
+from core.mission.thinning import ThinningError, ThinningOptions
+from core.model import (
+    Building,
+    ClearanceReport,
+    Configuration,
+    Decision,
+    DecisionAction,
+    FailureReason,
+    FloatArray,
+    LegFailure,
+    LegResult,
+    PlanningParams,
+    PlanningTimeoutError,
+    Strategy,
+    UnsafePathError,
+    Vehicle,
+)
+from core.routing import (
+    DEFAULT_METHOD,
+    METHODS,
+    ChargingStation,
+    Customer,
+    DeliveryJob,
+    DeliveryPlan,
+    RoutingOptions,
+    Stop,
+    StopKind,
+    Trip,
+    Unserved,
+    UnservedReason,
+    plan_deliveries,
+)
+from core.routing.plan import LegPlanner
+from core.verify import PrismSet, verify_path, violations
+
+__all__ = [
+    "DEFAULT_METHOD",
+    "METHODS",
+    "WINCH_RATE_MPS",
+    "AirspaceChecker",
+    "Building",
+    "ChargingStation",
+    "ClearanceReport",
+    "Configuration",
+    "Coverage",
+    "Customer",
+    "Decision",
+    "DecisionAction",
+    "DeliveryJob",
+    "DeliveryPlan",
+    "Envelope",
+    "EnvelopeLayer",
+    "FailureReason",
+    "FloatArray",
+    "ItemKind",
+    "KeepOut",
+    "LegFailure",
+    "LegPlanner",
+    "LegResult",
+    "Margins",
+    "Mission",
+    "MissionItem",
+    "MissionOptions",
+    "MissionStop",
+    "MissionStopKind",
+    "ObstacleIndex",
+    "PlanningParams",
+    "PlanningTimeoutError",
+    "PrismSet",
+    "ReleaseMechanism",
+    "RoutingOptions",
+    "Stop",
+    "StopCheck",
+    "StopKind",
+    "Strategy",
+    "ThinningError",
+    "ThinningOptions",
+    "Trip",
+    "UnsafePathError",
+    "Unserved",
+    "UnservedReason",
+    "Vehicle",
+    "build_mission",
+    "building_coverage",
+    "building_envelopes",
+    "check_stop",
+    "energy_rates",
+    "fit_envelope",
+    "fit_envelopes",
+    "hard_margin_m",
+    "path_energy_wh",
+    "path_exit",
+    "path_length_m",
+    "plan_deliveries",
+    "plan_leg",
+    "points_outside",
+    "polygonal",
+    "pull_taut",
+    "verify_path",
+    "violations",
+]

@@ -175,8 +175,33 @@ class FailureReason(enum.StrEnum):
     START_IN_SAFETY_ZONE = "start_in_safety_zone"
     GOAL_IN_SAFETY_ZONE = "goal_in_safety_zone"
     BLOCKED = "blocked"
+    """No way round or over the buildings en route (or none the vehicle can fly)."""
+    NO_ROOM_TO_CLIMB_OUT = "no_room_to_climb_out"
+    """A fixed-wing vehicle finds no straight climb-out from the start and no clear helix over
+    it: the pad is too close to the buildings beside it."""
+    NO_ROOM_TO_GLIDE_IN = "no_room_to_glide_in"
+    """Likewise at the goal: no straight glide-in and no clear helix over it."""
     ABOVE_MAX_ALTITUDE = "above_max_altitude"
     BUDGET_EXHAUSTED = "budget_exhausted"
+
+
+class Strategy(enum.StrEnum):
+    """How the waypoint search orders its candidates."""
+
+    ENERGY = "energy"
+    """Best first on energy spent plus the energy of the straight way on (the default)."""
+    PAPER = "paper"
+    """Depth first, candidates ordered by the seed paper's rules 1-4 and Algorithm 3."""
+
+
+class DecisionAction(enum.StrEnum):
+    """What the planner did about a building (or that it flew straight)."""
+
+    DIRECT = "direct"
+    FLY_AROUND = "fly_around"
+    FLY_OVER = "fly_over"
+    FLY_OVER_REFUSED = "fly_over_refused"
+    """A fly-over that would have reached the ceiling, so was not tried."""
 
 
 @dataclass(frozen=True)
@@ -184,7 +209,7 @@ class Decision:
     """One step of the planner's reasoning, kept for the caller: which building was flown
     around or over (or why a candidate was refused)."""
 
-    action: str
+    action: DecisionAction
     building_id: str | None
     reason: str
 

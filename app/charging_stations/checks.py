@@ -18,8 +18,7 @@ from app.cities.coverage import planning_coverage
 from app.cities.service import CityService
 from app.errors import ErrorItem, OutsideCoverage, StationInSafetyZone
 from app.resources import Resources
-from core.coverage import Coverage, points_outside
-from core.leg_planner import VERIFY_SLACK_M
+from core import Coverage, check_stop, points_outside
 
 
 @dataclass(frozen=True)
@@ -77,13 +76,12 @@ def _problem(
         return item("outside_city", f"more than {max_radius_m:g} m from the city centre")
     if uncovered:
         return item("outside_coverage", "outside the city's coverage")
-    clearance, nearest = model.index.clearance((x, y, 0.0), safety_distance_m + 1.0)
-    if clearance < safety_distance_m + VERIFY_SLACK_M:
-        building_id = model.index.buildings[nearest].id if nearest is not None else None
+    stop = check_stop(model.index, (x, y, 0.0), safety_distance_m)
+    if not stop.usable:
         return item(
             "in_safety_zone",
-            f"{clearance:.2f} m from building {building_id!r}, inside the safety distance of "
-            f"{safety_distance_m:g} m",
+            f"{stop.clearance_m:.2f} m from building {stop.building_id!r}, inside the safety "
+            f"distance of {safety_distance_m:g} m",
         )
     return None
 

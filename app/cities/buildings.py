@@ -55,10 +55,7 @@ from app.errors import (
     VersionNotFound,
 )
 from app.resources import Resources
-from core.coverage import building_coverage
-from core.envelope import Envelope
-from core.model import Building
-from core.obstacles import ObstacleIndex, building_envelopes
+from core import Building, Envelope, ObstacleIndex, building_coverage, building_envelopes
 
 INDEX_RETRY_AFTER_S = 5
 """Retry-After (s) when a city version's obstacle index is still being built."""

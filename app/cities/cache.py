@@ -21,8 +21,7 @@ from typing import TYPE_CHECKING
 from app.cities.projection import LocalProjection
 
 if TYPE_CHECKING:
-    from core.coverage import Coverage
-    from core.obstacles import ObstacleIndex
+    from core import Coverage, ObstacleIndex
 
 
 @dataclass(frozen=True)

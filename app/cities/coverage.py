@@ -1,6 +1,6 @@
 """A city's coverage: the area its data describes, outside which nothing is planned.
 
-By default it is the area the current building version covers (`core.coverage.
+By default it is the area the current building version covers (`core.airspace.coverage.
 building_coverage`: the buildings' convex hull grown by PLANNER_COVERAGE_MARGIN_M, clipped to
 PLANNER_MAX_CITY_RADIUS_M); an operator can replace it with a polygon of their own (PUT), and
 go back to the default (DELETE). A city without buildings has no default coverage: paths and
@@ -37,7 +37,7 @@ from app.errors import (
     OutsideCity,
 )
 from app.resources import Resources
-from core.coverage import Coverage, points_outside
+from core import Coverage, points_outside
 
 
 def planning_coverage(city: City, model: CityModel) -> Coverage:

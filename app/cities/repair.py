@@ -40,7 +40,7 @@ from app.cities.geojson_import import (
 from app.cities.schemas import FeatureRepair, RepairAction
 from app.common.geojson import MAX_POSITION_HEIGHT_M
 from app.errors import ErrorItem
-from core.coverage import polygonal
+from core import polygonal
 
 CEILING_HEIGHT_M = MAX_POSITION_HEIGHT_M
 """Height given to a building whose height is unknown and has no default: the highest

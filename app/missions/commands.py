@@ -18,7 +18,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from app.cities.projection import LocalProjection
 from app.paths.geometry import DEGREE_DECIMALS, HEIGHT_DECIMALS
-from core.mission.items import WINCH_RATE_MPS, ItemKind, Mission, MissionItem
+from core import WINCH_RATE_MPS, ItemKind, Mission, MissionItem
 
 GRIPPER_INSTANCE = 1
 WINCH_INSTANCE = 1

@@ -12,7 +12,7 @@ import simplekml
 from app.cities.projection import LocalProjection
 from app.missions.trips import RouteTrip
 from app.paths.geometry import DEGREE_DECIMALS, HEIGHT_DECIMALS
-from core.mission.items import Mission
+from core import Mission
 
 LINE_COLOURS = ("ff0078ff", "ff00c800", "ffc800c8", "ff00c8c8", "ffc86400")
 """aabbggrr, cycled over trips."""

@@ -6,8 +6,7 @@ import enum
 
 from pydantic import BaseModel, ConfigDict, Field
 
-from core.mission.items import ReleaseMechanism
-from core.mission.thinning import ThinningOptions
+from core import ReleaseMechanism, ThinningOptions
 
 _T = ThinningOptions()
 

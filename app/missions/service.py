@@ -44,10 +44,15 @@ from app.planning import (
 from app.plans.repository import PlanRepository
 from app.plans.schemas import PlanRequest
 from app.resources import Resources
-from core.mission.items import Mission, MissionOptions, build_mission
-from core.mission.thinning import ThinningError, ThinningOptions
-from core.model import PlanningParams
-from core.verify import verify_path
+from core import (
+    Mission,
+    MissionOptions,
+    PlanningParams,
+    ThinningError,
+    ThinningOptions,
+    build_mission,
+    verify_path,
+)
 
 MEDIA_TYPES = {
     MissionFormat.QGC: "application/json",

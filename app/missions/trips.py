@@ -9,8 +9,7 @@ from typing import Any
 import numpy as np
 
 from app.cities.projection import LocalProjection
-from core.mission.items import MissionStop, StopKind
-from core.model import FloatArray
+from core import FloatArray, MissionStop, MissionStopKind
 
 
 @dataclass(frozen=True)
@@ -18,7 +17,7 @@ class TripStop:
     """A stop as a person reads it: `arrival_s` after the trip's take-off, the parcel handed
     over there (customers only)."""
 
-    kind: StopKind
+    kind: MissionStopKind
     id: str
     lon: float
     lat: float
@@ -57,7 +56,7 @@ def route_trips(route: dict[str, Any], parcels_kg: dict[str, float]) -> list[Rou
             coordinates = np.asarray(feature["geometry"]["coordinates"], dtype=float)
             legs.setdefault(trip, {})[int(properties["leg"])] = coordinates
             continue
-        kind = StopKind(properties["kind"])
+        kind = MissionStopKind(properties["kind"])
         lon, lat = feature["geometry"]["coordinates"][:2]
         stops.setdefault(trip, {})[int(properties["stop"])] = TripStop(
             kind=kind,
@@ -65,7 +64,9 @@ def route_trips(route: dict[str, Any], parcels_kg: dict[str, float]) -> list[Rou
             lon=float(lon),
             lat=float(lat),
             arrival_s=float(properties["arrival_s"]),
-            parcel_kg=parcels_kg.get(properties["id"]) if kind is StopKind.CUSTOMER else None,
+            parcel_kg=parcels_kg.get(properties["id"])
+            if kind is MissionStopKind.CUSTOMER
+            else None,
         )
     return [
         RouteTrip(
@@ -84,8 +85,8 @@ def path_trip(coordinates: list[list[float]]) -> RouteTrip:
     return RouteTrip(
         number=0,
         stops=(
-            TripStop(StopKind.START, "start", float(first[0]), float(first[1]), 0.0),
-            TripStop(StopKind.GOAL, "goal", float(last[0]), float(last[1])),
+            TripStop(MissionStopKind.START, "start", float(first[0]), float(first[1]), 0.0),
+            TripStop(MissionStopKind.GOAL, "goal", float(last[0]), float(last[1])),
         ),
         legs=(positions,),
     )

@@ -18,8 +18,7 @@ from typing import Any
 import numpy as np
 
 from app.cities.projection import LocalProjection
-from core.energy import path_energy_wh, path_length_m
-from core.model import FloatArray, Vehicle
+from core import FloatArray, Vehicle, path_energy_wh, path_length_m
 
 DEGREE_DECIMALS = 7
 """1e-7 degrees: at most 1.1 cm, well inside the verifier's margins around every building."""

@@ -46,7 +46,9 @@ def plan_path(body: PathRequest, paths: Paths) -> GeoJSONResponse:
     default; else `unsupported_safety_distance`). A path needing more energy than the battery
     less `options.reserve_wh` is `exceeds_battery` (with `needed_wh` and `available_wh`).
     Figures are computed from the returned, rounded positions (README, "Figures"). Errors:
-    `start_in_safety_zone`, `goal_in_safety_zone`, `no_path`, `above_max_altitude`,
+    `start_in_safety_zone`, `goal_in_safety_zone`, `no_path`, `no_room_to_climb_out` /
+    `no_room_to_glide_in` (a fixed-wing vehicle has no room at that end: move the pad),
+    `above_max_altitude`,
     `planning_timeout`, `exceeds_battery`, `payload_exceeds_capacity`, `outside_city`,
     `outside_coverage` (an end outside the city's coverage, or a path leaving it),
     `no_buildings` (409: no coverage), `city_not_found`, `vehicle_not_found`."""

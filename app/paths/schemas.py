@@ -9,7 +9,7 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 from app.common.geojson import ALTITUDE_REFERENCE, BBOX_DESCRIPTION, LineString, Position
 from app.paths.examples import PATH_FEATURE, PATH_REQUEST
 from app.vehicles.schemas import VehicleProfile
-from core.model import PlanningParams
+from core import DecisionAction, PlanningParams
 
 _P = PlanningParams()
 
@@ -83,10 +83,6 @@ class PathRequest(VehicleChoice):
         default=0.0, ge=0, le=1000, description="Payload on board (kg), taken to 1 g."
     )
     options: PathOptions = PathOptions()
-
-
-DecisionAction = Literal["direct", "fly_around", "fly_over", "fly_over_refused"]
-"""What the leg planner decided (`core.model.Decision.action`)."""
 
 
 class DecisionOut(BaseModel):

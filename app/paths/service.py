@@ -35,7 +35,7 @@ from app.planning import (
     request_budget,
 )
 from app.resources import Resources
-from core.model import LegFailure, PlanningParams, PlanningTimeoutError
+from core import LegFailure, PlanningParams, PlanningTimeoutError
 
 
 class PathService:

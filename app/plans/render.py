@@ -22,8 +22,7 @@ from app.paths.geometry import (
     render_leg,
     rounded,
 )
-from core.model import Vehicle
-from core.routing.types import DeliveryPlan, StopKind
+from core import DeliveryPlan, StopKind, Vehicle
 
 STOP_KINDS = {
     StopKind.DEPOT: "depot",

@@ -16,7 +16,7 @@ from app.common.geojson import (
 )
 from app.paths.schemas import PathOptions, VehicleChoice
 from app.plans.examples import PLAN_OUT, PLAN_REQUEST, ROUTE
-from core.routing.engine import DEFAULT_METHOD, METHODS
+from core import DEFAULT_METHOD, METHODS
 
 PlanStatus = Literal["complete", "partial", "infeasible"]
 StopKind = Literal["depot", "customer", "charging_station"]

@@ -10,7 +10,7 @@ from pydantic import BaseModel, ConfigDict, Field, StrictBool
 
 from app.common.pagination import PageMeta
 from app.vehicles.examples import VEHICLE_CREATE, VEHICLE_OUT
-from core.model import Vehicle
+from core import Vehicle
 
 _D = Vehicle()
 

@@ -23,8 +23,7 @@ from app.planning import load_context, request_budget
 from app.plans.repository import PlanRepository
 from app.plans.schemas import PlanRequest
 from app.resources import Resources
-from core.energy import energy_rates
-from core.model import Vehicle
+from core import Vehicle, energy_rates
 
 NEAR_ROUTE_M = 150.0
 """Buildings within this distance of the route are drawn."""

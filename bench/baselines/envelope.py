@@ -22,18 +22,13 @@ from dataclasses import replace
 
 import numpy as np
 
-from bench.baselines.common import (
-    TOP_MARGIN_M,
-    air_ends,
-    finish,
-    hard_margin,
-    judge,
-)
+from bench.baselines.common import air_ends, finish, judge, search_checker
+from core.airspace.checker import OVER_TOP_M, AirspaceChecker, Margins, hard_margin_m
+from core.airspace.obstacles import ObstacleIndex
 from core.energy import path_energy_wh
-from core.leg_planner import plan_leg
-from core.model import FloatArray, LegResult, PlanningParams, Vehicle
-from core.obstacles import ObstacleIndex
-from core.visibility import shortest_level_path
+from core.leg.planner import plan_leg
+from core.leg.visibility import shortest_level_path
+from core.model import FloatArray, LegResult, PlanningParams, Strategy, Vehicle
 
 REFERENCE_STEP_M = 5.0
 REFERENCE_MARGINS = (0.3, 0.8, 1.6)
@@ -47,7 +42,7 @@ def _leg(
     vehicle: Vehicle,
     params: PlanningParams,
     budget_s: float,
-    strategy: str,
+    strategy: Strategy,
 ) -> FloatArray | None:
     result = plan_leg(
         start, goal, index, vehicle, replace(params, time_budget_s=budget_s), 0.0, strategy=strategy
@@ -64,7 +59,7 @@ def ours(
     budget_s: float,
 ) -> FloatArray | None:
     """The project's planner (3DE-PP improved, energy-first search)."""
-    return _leg(start, goal, index, vehicle, params, budget_s, "energy")
+    return _leg(start, goal, index, vehicle, params, budget_s, Strategy.ENERGY)
 
 
 def paper(
@@ -76,7 +71,7 @@ def paper(
     budget_s: float,
 ) -> FloatArray | None:
     """3DE-PP as the paper selects waypoints (depth-first, Algorithm 3)."""
-    return _leg(start, goal, index, vehicle, params, budget_s, "paper")
+    return _leg(start, goal, index, vehicle, params, budget_s, Strategy.PAPER)
 
 
 def tg3d(
@@ -89,7 +84,7 @@ def tg3d(
 ) -> FloatArray | None:
     """3D tangent/target guidance: fly around only (see the module docstring)."""
     return _leg(
-        start, goal, index, vehicle, replace(params, allow_fly_over=False), budget_s, "paper"
+        start, goal, index, vehicle, replace(params, allow_fly_over=False), budget_s, Strategy.PAPER
     )
 
 
@@ -103,8 +98,8 @@ def _level_candidates(
 ) -> list[FloatArray]:
     """Flyable, envelope-clear level paths at each altitude and margin."""
     layer = index.layer(params.safety_distance_m)
-    hard = hard_margin(params)
-    top = hard + TOP_MARGIN_M
+    hard = hard_margin_m(params.sample_step_m)
+    top = hard + OVER_TOP_M
     found: list[FloatArray] = []
     altitudes = np.arange(params.cruise_altitude_m, params.max_altitude_m + 1e-9, REFERENCE_STEP_M)
     for altitude in altitudes.tolist():
@@ -112,18 +107,10 @@ def _level_candidates(
             if time.perf_counter() > deadline:
                 return found
             grow = hard + factor * vehicle.min_turn_radius_m
-            a, b = air_ends(start, goal, altitude, vehicle, layer, grow, top)
+            a, b = air_ends(start, goal, altitude, vehicle, search_checker(layer, params, grow))
+            level_checker = AirspaceChecker(layer, Margins(grow, hard, top), params.max_altitude_m)
             path = shortest_level_path(
-                layer,
-                (a[0], a[1]),
-                (b[0], b[1]),
-                altitude,
-                grow,
-                hard,
-                top,
-                1.0,
-                frozenset(),
-                deadline,
+                level_checker, (a[0], a[1]), (b[0], b[1]), altitude, 1.0, deadline
             )
             if path is None:
                 continue
@@ -146,7 +133,7 @@ def reference(
     """Best verified energy among the level visibility-graph paths and ours."""
     deadline = time.perf_counter() + budget_s
     candidates = _level_candidates(start, goal, index, vehicle, params, deadline)
-    for strategy in ("energy", "paper"):
+    for strategy in Strategy:
         own = _leg(start, goal, index, vehicle, params, max(1.0, budget_s / 10), strategy)
         if own is not None:
             candidates.append(own)

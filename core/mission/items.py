@@ -56,7 +56,7 @@ DEFAULT_RELEASE_HEIGHT_M = {ReleaseMechanism.GRIPPER: 1.0, ReleaseMechanism.WINC
 """Hover height over a customer: a gripper opens low, a winch lowers from higher up."""
 
 
-class StopKind(enum.StrEnum):
+class MissionStopKind(enum.StrEnum):
     DEPOT = "depot"
     CUSTOMER = "customer"
     STATION = "charging_station"
@@ -66,7 +66,7 @@ class StopKind(enum.StrEnum):
 
 @dataclass(frozen=True)
 class MissionStop:
-    kind: StopKind
+    kind: MissionStopKind
     id: str
 
 
@@ -181,7 +181,7 @@ def _leg_items(
     """The items of one leg, and where it leaves the vehicle."""
     points = leg.waypoints
     if len(points) == 1:
-        if stop.kind is StopKind.CUSTOMER:
+        if stop.kind is MissionStopKind.CUSTOMER:
             x, y, z = (float(v) for v in points[0])
             return _release_items(x, y, z, stop, options), state
         return [], state
@@ -209,12 +209,12 @@ def _arrival(
     if not _on_ground(goal):
         return [_waypoint(goal, 0.0)], _State.AIR
     x, y = float(goal[0]), float(goal[1])
-    if stop.kind is StopKind.CUSTOMER and _vertical(points[-2], goal):
+    if stop.kind is MissionStopKind.CUSTOMER and _vertical(points[-2], goal):
         height_m = min(options.hover_height_m, float(points[-2][2]))
         hover = MissionItem(ItemKind.WAYPOINT, x, y, height_m, hold_s=options.release_hold_s)
         return [hover, *_release_items(x, y, height_m, stop, options)], _State.HOVER
     land = MissionItem(ItemKind.LAND, x, y, 0.0, stop_id=stop.id)
-    if stop.kind is StopKind.CUSTOMER:
+    if stop.kind is MissionStopKind.CUSTOMER:
         return [land, *_release_items(x, y, 0.0, stop, options)], _State.GROUND
     return [land], _State.GROUND
 

@@ -19,7 +19,7 @@ its own budget (`params.time_budget_s`) and what the call has left, and a leg th
 of time ends the call with PlanningTimeoutError. Running out of time never makes a customer
 `no_leg` or `unreachable`, and never leaves a partial plan.
 
-The leg planner is injectable (default: core.leg_planner.plan_leg) so that this layer never
+The leg planner is injectable (default: core.leg.planner.plan_leg) so that this layer never
 needs to know what a building is, and tests can fly fake legs.
 """
 
@@ -33,8 +33,9 @@ from dataclasses import replace
 
 import numpy as np
 
+from core.airspace.obstacles import ObstacleIndex
 from core.energy import path_energy_wh
-from core.leg_planner import plan_leg
+from core.leg.planner import plan_leg
 from core.model import (
     FailureReason,
     LegFailure,
@@ -43,7 +44,6 @@ from core.model import (
     PlanningTimeoutError,
     Vehicle,
 )
-from core.obstacles import ObstacleIndex
 from core.routing.charging import insert_stations
 from core.routing.engine import solve, split_feasible
 from core.routing.estimate import estimate_matrices, lower_bound_matrices

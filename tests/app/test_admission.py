@@ -18,7 +18,7 @@ from fastapi.testclient import TestClient
 from app.admission import PlanningGate
 from app.errors import PlannerBusy
 from app.planning import ANSWER_SLACK_S
-from core.leg_planner import plan_leg
+from core.leg.planner import plan_leg
 from core.model import FailureReason, LegFailure, LegResult, PlanningParams, Vehicle
 from tests.app.conftest import bearer
 from tests.app.helpers import assert_problem, city_with_buildings, grid_city, lonlat

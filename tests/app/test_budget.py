@@ -13,7 +13,7 @@ import pytest
 from fastapi.testclient import TestClient
 
 from app.planning import ANSWER_SLACK_S
-from core.leg_planner import plan_leg
+from core.leg.planner import plan_leg
 from core.model import FailureReason, LegFailure, LegResult, PlanningParams, Vehicle
 from tests.app.helpers import assert_problem, building, collection, lonlat, new_city
 

@@ -2,22 +2,20 @@
 
 from __future__ import annotations
 
-import ast
 import json
 import re
 from pathlib import Path
-from typing import Any, get_args
+from typing import Any
 
 import jsonschema_rs
 
 from app.auth.schemas import ROLES
 from app.errors import CATALOGUE
 from app.export_openapi import OPENAPI_PATH, openapi_text
-from app.paths.schemas import DecisionAction
 from app.planning import FAILURE_CODES
 from app.plans.render import STOP_KINDS
+from core import DecisionAction, UnservedReason
 from core.routing.engine import METHODS
-from core.routing.solution import UnservedReason
 
 
 def test_committed_openapi_is_current() -> None:
@@ -137,7 +135,7 @@ def _enum(document: dict[str, Any], schema_name: str, field: str) -> set[str]:
 
 def test_the_vocabularies_that_drive_behaviour_are_enums() -> None:
     document = json.loads(openapi_text())
-    assert _enum(document, "DecisionOut", "action") == set(get_args(DecisionAction))
+    assert _enum(document, "DecisionOut", "action") == {str(action) for action in DecisionAction}
     assert _enum(document, "StopProperties", "kind") == set(STOP_KINDS.values())
     assert _enum(document, "UnservedDelivery", "reason") == {
         str(reason) for reason in UnservedReason
@@ -146,23 +144,6 @@ def test_the_vocabularies_that_drive_behaviour_are_enums() -> None:
     assert _enum(document, "PlanOut", "status") == {"complete", "partial", "infeasible"}
     assert _enum(document, "KeyCreate", "role") == set(ROLES)
     assert _enum(document, "PlanOptions", "method") == set(METHODS)
-
-
-def test_the_decision_actions_are_those_the_core_takes() -> None:
-    """Every `Decision("<action>", ...)` the core writes is in the app's enum (the core keeps
-    them as string literals today)."""
-    actions = set()
-    for source in (Path(__file__).resolve().parents[2] / "core").rglob("*.py"):
-        for node in ast.walk(ast.parse(source.read_text(encoding="utf-8"))):
-            if (
-                isinstance(node, ast.Call)
-                and isinstance(node.func, ast.Name)
-                and node.func.id == "Decision"
-                and node.args
-                and isinstance(node.args[0], ast.Constant)
-            ):
-                actions.add(node.args[0].value)
-    assert actions and actions <= set(get_args(DecisionAction))
 
 
 def test_every_planner_failure_code_is_a_problem_type() -> None:

@@ -8,8 +8,8 @@ import pytest
 from fastapi.testclient import TestClient
 from shapely.geometry import Polygon
 
+from core.airspace.obstacles import ObstacleIndex
 from core.model import Building
-from core.obstacles import ObstacleIndex
 from tests.app.helpers import PROJECTION, building, city_with_buildings, collection, lonlat
 
 L_BLOCK = [(0.0, 0.0), (150.0, 0.0), (150.0, 20.0), (20.0, 20.0), (20.0, 110.0), (0.0, 110.0)]

@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 from shapely.geometry import mapping
 
 from app.cities.repair import CEILING_HEIGHT_M
-from core.coverage import polygonal
+from core.airspace.coverage import polygonal
 from core.model import Building
 from core.verify import PrismSet, verify_path
 from tests.app.helpers import (

@@ -62,7 +62,7 @@ def test_every_figure_recomputes_from_the_returned_geojson(client: TestClient) -
         "p1": [24.939211, 60.171112],
         "p2": [24.942795, 60.170304],
         "p3": [24.934797, 60.171103],
-        "p4": [24.9405, 60.1668],
+        "p4": [24.9400, 60.1685],
     }
     job = {
         "city_id": city_id,

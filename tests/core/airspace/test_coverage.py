@@ -10,7 +10,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 from shapely.geometry import Polygon, box
 
-from core.coverage import building_coverage, path_exit, points_outside
+from core.airspace.coverage import building_coverage, path_exit, points_outside
 
 U_SHAPE = Polygon(
     [(0, 0), (300, 0), (300, 300), (200, 300), (200, 100), (100, 100), (100, 300), (0, 300)]

@@ -6,9 +6,9 @@ from __future__ import annotations
 import numpy as np
 from shapely.geometry import MultiPolygon, Polygon, box
 
-from core.leg_planner import plan_leg
+from core.airspace.obstacles import ObstacleIndex, building_envelopes
+from core.leg.planner import plan_leg
 from core.model import Building, LegResult, PlanningParams, Vehicle
-from core.obstacles import ObstacleIndex, building_envelopes
 
 L_BLOCK = Polygon([(0, 0), (150, 0), (150, 20), (20, 20), (20, 110), (0, 110)])
 """A bent block (150 m by 110 m): one ellipse around it would swallow the street inside the

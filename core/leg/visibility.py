@@ -6,19 +6,25 @@ sits in a gap between two towers taller than the ceiling). When it fails, the le
 again on a graph whose nodes are the corners of polygons circumscribing every nearby envelope
 (grown by the search margin) at the cruise altitude, with lazy A*: edges are assumed free and
 checked only when the search wants to use them, so only the edges near the shortest path cost
-anything. What this graph cannot connect has, at that altitude, no way round at all.
+anything. What this graph cannot connect has, at that altitude, no way round at all. Whether a
+node or an edge is clear is the airspace checker's rule (`core.airspace.checker`), the same one
+the waypoint search keeps.
 """
 
 from __future__ import annotations
 
+import itertools
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from core.obstacles import EnvelopeLayer
-from core.waypoints import Ellipse, ellipse_polygon
+from core.airspace.checker import AirspaceChecker, pull_taut
+from core.energy import energy_rates
+from core.leg.search import TANGENT_CLEARANCE_M, Point3, SearchResult
+from core.leg.waypoints import ellipse_polygon
+from core.model import Decision, DecisionAction, Vehicle
 
 Point2 = tuple[float, float]
 
@@ -28,32 +34,82 @@ CORRIDOR_SHARE = 0.3
 """Envelopes within CORRIDOR_MIN_M (or this share of the leg's length, if more) of the
 straight line take part."""
 REPARENT_TRIES = 8
+"""How many alternative predecessors a node whose edge proved blocked may try."""
 PROBE_POPS = 150
 """Node expansions of the short search from each end that proves an enclosed end quickly."""
 MAX_EDGE_M = 250.0
 DENSE_NODES = 600
-"""Longest edge the graph search relaxes (the result is pulled taut with longer ones)."""
-"""How many alternative predecessors a node whose edge proved blocked may try."""
+"""In a graph of more than DENSE_NODES nodes, the longest edge the search relaxes (the result
+is pulled taut with longer ones)."""
+FALLBACK_SHARE = 0.4
+"""Share of the remaining budget each altitude of `level_detour` may use."""
+
+
+def level_detour(
+    checker: AirspaceChecker,
+    start: Point3,
+    goal: Sequence[float],
+    vehicle: Vehicle,
+    payload_kg: float,
+    deadline: float,
+) -> SearchResult | None:
+    """The shortest level way round on the visibility graph of the envelopes, for when the
+    tangent-guided search boxes itself in, for a vehicle that can gain height over its start:
+    at the start's altitude, and also just under the ceiling, where few buildings still stand
+    in the way. The cheaper of the two in energy (the climb included) wins."""
+    rates = energy_rates(vehicle, payload_kg)
+    altitudes = [start[2]]
+    high = checker.ceiling_m - 1.0
+    if high > start[2] + 1.0:
+        altitudes.insert(0, high)
+    best: tuple[float, tuple[Point3, ...], float] | None = None
+    for altitude in altitudes:
+        # Each altitude gets a share of what is left: a level that is walled in can take
+        # long to prove so, and must not starve the other.
+        now = time.monotonic()
+        if now >= deadline:
+            break  # building this level's graph would only overrun the budget
+        share = min(deadline, now + FALLBACK_SHARE * (deadline - now))
+        path = shortest_level_path(
+            checker, (start[0], start[1]), (goal[0], goal[1]), altitude, TANGENT_CLEARANCE_M, share
+        )
+        if path is None:
+            continue
+        points = tuple((x, y, altitude) for x, y in path)
+        energy = (
+            sum(
+                rates.segment_wh(math.dist(a[:2], b[:2]), 0.0)
+                for a, b in itertools.pairwise(points)
+            )
+            + rates.segment_wh(0.0, altitude - start[2])
+            + rates.segment_wh(0.0, goal[2] - altitude)
+        )
+        if best is None or energy < best[0]:
+            best = (energy, points, altitude)
+    if best is None:
+        return None
+    _, points, altitude = best
+    decision = Decision(
+        DecisionAction.FLY_AROUND,
+        None,
+        f"shortest way round at {altitude:.1f} m on the "
+        "visibility graph of the envelopes (the tangent search was boxed in)",
+    )
+    return SearchResult(points, (decision,))
 
 
 def shortest_level_path(
-    layer: EnvelopeLayer,
+    checker: AirspaceChecker,
     start: Point2,
     goal: Point2,
     altitude_m: float,
-    grow_m: float,
-    hard_grow_m: float,
-    top_margin_m: float,
     clearance_m: float,
-    skip: frozenset[int],
     deadline: float,
 ) -> list[Point2] | None:
-    """The shortest polyline from `start` to `goal` at `altitude_m` that enters no grown
-    envelope (those in `skip` aside), or None when there is none or time runs out."""
-    nodes = _nodes(
-        layer, start, goal, altitude_m, grow_m, hard_grow_m, top_margin_m, clearance_m, skip
-    )
-    xy = np.asarray(nodes, dtype=float)
+    """The shortest polyline from `start` to `goal` at `altitude_m` whose segments the checker
+    finds clear, through corners `clearance_m` outside the grown envelopes, or None when there
+    is none or time runs out."""
+    xy = np.asarray(_nodes(checker, start, goal, altitude_m, clearance_m), dtype=float)
     blocked: set[tuple[int, int]] = set()
 
     def free(a: int, b: int) -> bool:
@@ -61,14 +117,7 @@ def shortest_level_path(
             return False
         p0 = (xy[a, 0], xy[a, 1], altitude_m)
         p1 = (xy[b, 0], xy[b, 1], altitude_m)
-        hit = layer.first_segment_conflict(p0, p1, grow_m, top_margin_m, skip=skip)
-        if hit is not None and (hit.entry_t <= 1e-9 or hit.exit_t >= 1.0 - 1e-9):
-            # An end inside a grown ellipse (a node in a neighbour's margin): hold that
-            # envelope to the hard margin only.
-            hit = layer.first_segment_conflict(p0, p1, hard_grow_m, top_margin_m, skip=skip)
-        if hit is None and not (skip and layer.exact_segment_conflict(p0, p1, skip, hard_grow_m)):
-            # (Envelopes the start or goal lies inside are skipped above: the edge is held
-            # to their buildings' exact zones instead.)
+        if checker.segment_clear(p0, p1):
             return True
         blocked.add((a, b))
         return False
@@ -86,15 +135,8 @@ def shortest_level_path(
             return None
     if path is None:
         return None
-    taut = [path[0]]
-    k = 0
-    while k < len(path) - 1:
-        far = len(path) - 1
-        while far > k + 1 and not free(path[k], path[far]):
-            far -= 1
-        taut.append(path[far])
-        k = far
-    return [(float(xy[i, 0]), float(xy[i, 1])) for i in taut]
+    taut = pull_taut(len(path), lambda i, j: free(path[i], path[j]))
+    return [(float(xy[path[k], 0]), float(xy[path[k], 1])) for k in taut]
 
 
 def _lazy_astar(
@@ -159,14 +201,14 @@ def _reparent(
     parent: np.ndarray,
     verified: np.ndarray,
     closed: np.ndarray,
-    free: object,
+    free: Callable[[int, int], bool],
 ) -> None:
     """Give node v the best closed predecessor whose edge is free, or drop it for now."""
     candidates = np.flatnonzero(closed)
     cost = g[candidates] + np.hypot(xy[candidates, 0] - xy[v, 0], xy[candidates, 1] - xy[v, 1])
     for k in np.argsort(cost)[:REPARENT_TRIES]:
         u = int(candidates[k])
-        if free(u, v):  # type: ignore[operator]
+        if free(u, v):
             g[v] = cost[k]
             parent[v] = u
             verified[v] = True
@@ -176,38 +218,19 @@ def _reparent(
 
 
 def _nodes(
-    layer: EnvelopeLayer,
+    checker: AirspaceChecker,
     start: Point2,
     goal: Point2,
     altitude_m: float,
-    grow_m: float,
-    hard_grow_m: float,
-    top_margin_m: float,
     clearance_m: float,
-    skip: frozenset[int],
 ) -> list[Point2]:
-    """Start, goal, then the free corners of polygons round the envelopes near the leg."""
+    """Start, goal, then the clear corners of polygons round the envelopes near the leg and
+    round every keep-out."""
     reach = max(CORRIDOR_MIN_M, CORRIDOR_SHARE * math.dist(start, goal))
-    # Distance from each envelope's centre to the straight segment start-goal.
-    sx, sy = start
-    dx, dy = goal[0] - sx, goal[1] - sy
-    length2 = max(dx * dx + dy * dy, 1e-12)
-    t = np.clip(((layer.cx - sx) * dx + (layer.cy - sy) * dy) / length2, 0.0, 1.0)
-    off = np.hypot(layer.cx - (sx + t * dx), layer.cy - (sy + t * dy))
-    near = (off < reach + layer.a) & (layer.top + top_margin_m > altitude_m)
-    nodes: list[Point2] = [start, goal]
-    for e in np.flatnonzero(near).tolist():
-        if e in skip:
-            continue
-        ellipse = Ellipse(
-            float(layer.cx[e]),
-            float(layer.cy[e]),
-            float(layer.a[e]) + grow_m + clearance_m,
-            float(layer.b[e]) + grow_m + clearance_m,
-            float(layer.cos[e]),
-            float(layer.sin[e]),
-        )
-        for corner in ellipse_polygon(ellipse, POLYGON_SIDES):
-            if not layer.containing((*corner, altitude_m), hard_grow_m, top_margin_m):
-                nodes.append(corner)
-    return nodes
+    corners = [
+        corner
+        for ellipse in checker.ellipses_near(start, goal, reach, altitude_m, clearance_m)
+        for corner in ellipse_polygon(ellipse, POLYGON_SIDES)
+    ]
+    corners += checker.keep_out_corners(altitude_m, clearance_m)
+    return [start, goal] + [c for c in corners if checker.point_clear((*c, altitude_m))]

@@ -9,10 +9,18 @@ import numpy as np
 import pytest
 from shapely.geometry import Point, Polygon, box
 
+from core.airspace.obstacles import ObstacleIndex
 from core.energy import path_energy_wh
-from core.leg_planner import plan_leg
-from core.model import Building, FailureReason, LegFailure, LegResult, PlanningParams, Vehicle
-from core.obstacles import ObstacleIndex
+from core.leg.planner import plan_leg
+from core.model import (
+    Building,
+    FailureReason,
+    LegFailure,
+    LegResult,
+    PlanningParams,
+    Strategy,
+    Vehicle,
+)
 from core.verify import verify_path, violations
 
 PARAMS = PlanningParams(
@@ -155,7 +163,7 @@ def test_paper_strategy_also_returns_verified_legs() -> None:
         )
         for i in range(4)
     ]
-    for strategy in ("paper", "energy"):
+    for strategy in (Strategy.PAPER, Strategy.ENERGY):
         result = _plan(towers, (0, 0, 0), (700, 0, 0), strategy=strategy)
         _assert_verified(result, towers, VTOL)
 
@@ -169,8 +177,8 @@ def test_energy_strategy_is_never_worse_than_the_paper() -> None:
         )
         for i in range(4)
     ]
-    paper = _plan(towers, (0, 0, 0), (700, 0, 0), strategy="paper")
-    energy = _plan(towers, (0, 0, 0), (700, 0, 0), strategy="energy")
+    paper = _plan(towers, (0, 0, 0), (700, 0, 0), strategy=Strategy.PAPER)
+    energy = _plan(towers, (0, 0, 0), (700, 0, 0), strategy=Strategy.ENERGY)
     assert isinstance(paper, LegResult) and isinstance(energy, LegResult)
     assert energy.energy_wh <= paper.energy_wh * 1.01
 
@@ -224,3 +232,49 @@ def test_coinciding_start_and_goal_is_an_empty_leg(vehicle: Vehicle) -> None:
 def test_fixed_wing_short_hop_climbs_instead_of_skimming_the_ground() -> None:
     result = _assert_verified(_plan([], (0, 0, 0), (1, 0, 0), FIXED_WING), [], FIXED_WING)
     assert result.report.max_altitude_m >= PARAMS.cruise_altitude_m - 1e-6
+
+
+def test_an_unknown_strategy_is_a_caller_error() -> None:
+    with pytest.raises(ValueError, match="unknown strategy"):
+        plan_leg((0, 0, 0), (300, 0, 0), ObstacleIndex([]), VTOL, PARAMS, strategy="greedy")  # type: ignore[arg-type]
+
+
+def _yard(cx: float, cy: float, name: str) -> list[Building]:
+    """Four 40 m walls round a 30 m x 30 m yard centred on (cx, cy): lower than the cruise
+    altitude, so a vertical take-off vehicle climbs out of it, but closed to every straight
+    slope and too small for the helix of a 10 m turning radius."""
+    half, wall = 15.0, 10.0
+    outlines = [
+        box(cx - half - wall, cy + half, cx + half + wall, cy + half + wall),
+        box(cx - half - wall, cy - half - wall, cx + half + wall, cy - half),
+        box(cx - half - wall, cy - half, cx - half, cy + half),
+        box(cx + half, cy - half, cx + half + wall, cy + half),
+    ]
+    return [Building(outline, 40.0, f"{name}-{i}") for i, outline in enumerate(outlines)]
+
+
+def test_a_fixed_wing_pad_in_a_yard_has_no_room_to_climb_out() -> None:
+    walls = _yard(0.0, 0.0, "yard")
+    result = _plan(walls, (0, 0, 0), (600, 0, 0), FIXED_WING)
+    assert isinstance(result, LegFailure), result
+    assert result.reason is FailureReason.NO_ROOM_TO_CLIMB_OUT
+    assert result.building_id is not None and result.building_id.startswith("yard-")
+    _assert_verified(_plan(walls, (0, 0, 0), (600, 0, 0)), walls, VTOL)
+
+
+def test_a_fixed_wing_goal_in_a_yard_has_no_room_to_glide_in() -> None:
+    walls = _yard(600.0, 0.0, "yard")
+    result = _plan(walls, (0, 0, 0), (600, 0, 0), FIXED_WING)
+    assert isinstance(result, LegFailure), result
+    assert result.reason is FailureReason.NO_ROOM_TO_GLIDE_IN
+    assert result.building_id is not None and result.building_id.startswith("yard-")
+
+
+def test_a_fixed_wing_goal_walled_in_above_the_ceiling_is_blocked_en_route() -> None:
+    ring = Polygon(
+        Point(0, 0).buffer(120).exterior.coords, [Point(0, 0).buffer(60).exterior.coords]
+    )
+    tower = Building(ring, 150.0, "ring")
+    result = _plan([tower], (400, 0, 0), (0, 0, 0), FIXED_WING)
+    assert isinstance(result, LegFailure)
+    assert result.reason is FailureReason.BLOCKED
