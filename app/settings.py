@@ -12,6 +12,8 @@ from pathlib import Path
 from pydantic import Field, SecretStr, field_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
+from core.model import PLANNING_BOUNDS
+
 DEFAULT_DATABASE_URL = "sqlite:///./var/planner.db"
 
 
@@ -147,8 +149,11 @@ class Settings(BaseSettings):
     @field_validator("safety_distances_m")
     @classmethod
     def _positive(cls, values: list[float]) -> list[float]:
-        if any(not 0 < value <= 100 for value in values):
-            raise ValueError("safety distances must be in (0, 100] m")
+        bounds = PLANNING_BOUNDS["safety_distance_m"]
+        if any(not bounds.minimum <= value <= bounds.maximum for value in values):
+            raise ValueError(
+                f"safety distances must be in [{bounds.minimum:g}, {bounds.maximum:g}] m"
+            )
         return sorted(set(values))
 
     def sqlite_path(self) -> Path | None:

@@ -55,8 +55,69 @@ class Building:
 
 
 @dataclass(frozen=True)
+class Bounds:
+    """The closed interval a physical input must lie in, with its unit and the reason for the
+    numbers. One table (`VEHICLE_BOUNDS`, `PLANNING_BOUNDS`) serves the core's own checks, the
+    service's request schemas (so OpenAPI shows them) and the README."""
+
+    minimum: float
+    maximum: float
+    unit: str
+    why: str
+
+    def check(self, name: str, value: float) -> None:
+        if not (math.isfinite(value) and self.minimum <= value <= self.maximum):
+            raise OutOfRangeError(name, value, self)
+
+
+class OutOfRangeError(ValueError):
+    """A value outside its documented `Bounds`; `name` is the field at fault."""
+
+    def __init__(self, name: str, value: float, bounds: Bounds) -> None:
+        super().__init__(
+            f"{name} must be within [{bounds.minimum:g}, {bounds.maximum:g}] {bounds.unit}, "
+            f"got {value!r}"
+        )
+        self.name = name
+
+
+MAX_ALTITUDE_M = 500.0
+"""The highest cruise altitude or ceiling (m AGL) a leg may ask for: well above the 120 m of
+the open category of EU and US drone rules, and low enough that a climb at the shallowest
+allowed pitch stays a few kilometres long."""
+
+VEHICLE_BOUNDS: dict[str, Bounds] = {
+    "empty_mass_kg": Bounds(0.1, 300.0, "kg", "a 100 g micro drone up to a heavy cargo drone"),
+    "battery_mass_kg": Bounds(0.05, 300.0, "kg", "as the airframe"),
+    "max_payload_kg": Bounds(0.0, 200.0, "kg", "heavy cargo drones carry up to ~200 kg"),
+    "battery_wh": Bounds(1.0, 50_000.0, "Wh", "a toy battery up to a 50 kWh cargo pack"),
+    "cruise_speed_mps": Bounds(1.0, 60.0, "m/s", "walking pace up to 216 km/h"),
+    "lift_to_drag": Bounds(1.0, 30.0, "", "multicopters ~1-4, fixed wings ~10-20, gliders 30"),
+    "efficiency": Bounds(0.1, 1.0, "", "below 10 % end to end no drone flies"),
+    "min_turn_radius_m": Bounds(1.0, 500.0, "m", "hover-capable up to 30 m/s at 10 degrees bank"),
+    "min_vertical_radius_m": Bounds(
+        1.0, 500.0, "m", "a pull-up of 30 m/s at 1.2 g is ~460 m; more cannot fly under a ceiling"
+    ),
+    "max_climb_deg": Bounds(
+        2.0, 60.0, "deg", "shallower makes km-long climbs; steeper is a vertical take-off"
+    ),
+    "max_descent_deg": Bounds(2.0, 60.0, "deg", "as the climb"),
+    "descent_recovery": Bounds(0.0, 0.5, "", "regenerative descent recovers a small share"),
+}
+"""The documented physical range of every numeric field of `Vehicle`."""
+
+PLANNING_BOUNDS: dict[str, Bounds] = {
+    "cruise_altitude_m": Bounds(10.0, MAX_ALTITUDE_M, "m AGL", "above street furniture"),
+    "max_altitude_m": Bounds(10.0, MAX_ALTITUDE_M, "m AGL", "at least the cruise altitude"),
+    "safety_distance_m": Bounds(0.5, 100.0, "m", "GNSS error up to a generous buffer"),
+    "sample_step_m": Bounds(0.1, 2.0, "m", "finer only multiplies the samples"),
+}
+"""The documented range of the physical fields of `PlanningParams`."""
+
+
+@dataclass(frozen=True)
 class Vehicle:
-    """A delivery drone's profile.
+    """A delivery drone's profile; every number within `VEHICLE_BOUNDS`.
 
     Defaults: the turning radii (10 m both ways), battery (1500 Wh) and fixed-wing reading follow
     the seed paper's Section 5.1.1. Its masses, speed, lift-to-drag ratio and efficiency come
@@ -85,28 +146,8 @@ class Vehicle:
     vertical_takeoff: bool = True
 
     def __post_init__(self) -> None:
-        for name in (
-            "empty_mass_kg",
-            "battery_mass_kg",
-            "battery_wh",
-            "cruise_speed_mps",
-            "lift_to_drag",
-            "efficiency",
-            "min_turn_radius_m",
-            "min_vertical_radius_m",
-            "max_climb_deg",
-            "max_descent_deg",
-        ):
-            value = getattr(self, name)
-            _finite(name, value)
-            _require(value > 0, f"{name} must be > 0, got {value}")
-        _finite("max_payload_kg", self.max_payload_kg)
-        _require(self.max_payload_kg >= 0, "max_payload_kg must be >= 0")
-        _require(self.efficiency <= 1, "efficiency must be <= 1")
-        _require(self.max_climb_deg < 90, "max_climb_deg must be < 90")
-        _require(self.max_descent_deg < 90, "max_descent_deg must be < 90")
-        _finite("descent_recovery", self.descent_recovery)
-        _require(0 <= self.descent_recovery <= 1, "descent_recovery must be within [0, 1]")
+        for name, bounds in VEHICLE_BOUNDS.items():
+            bounds.check(name, getattr(self, name))
 
     def mass_kg(self, payload_kg: float) -> float:
         """Mass on board with `payload_kg` of parcels."""
@@ -126,9 +167,10 @@ class PlanningParams:
     """Parameters of one planning call.
 
     Defaults follow the seed paper's Section 5.1.1 (cruise altitude 60 m, ceiling 90 m) and its
-    real case (safety distance 5 m). `sample_step_m` is the arc-length step of the returned
-    path (at most 2 m). `time_budget_s` bounds the planner's wall-clock time; running out is a
-    typed failure, never a partial path. `allow_fly_over` switches fly-over off (Tables 5-6).
+    real case (safety distance 5 m); the physical fields lie within `PLANNING_BOUNDS`.
+    `sample_step_m` is the arc-length step of the returned path (at most 2 m). `time_budget_s`
+    bounds the planner's wall-clock time; running out is a typed failure, never a partial path.
+    `allow_fly_over` switches fly-over off (Tables 5-6).
     """
 
     cruise_altitude_m: float = 60.0
@@ -139,21 +181,13 @@ class PlanningParams:
     allow_fly_over: bool = True
 
     def __post_init__(self) -> None:
-        for name in (
-            "cruise_altitude_m",
-            "max_altitude_m",
-            "safety_distance_m",
-            "sample_step_m",
-            "time_budget_s",
-        ):
-            _finite(name, getattr(self, name))
-        _require(self.cruise_altitude_m > 0, "cruise_altitude_m must be > 0")
+        for name, bounds in PLANNING_BOUNDS.items():
+            bounds.check(name, getattr(self, name))
         _require(
             self.max_altitude_m >= self.cruise_altitude_m,
             "max_altitude_m must be >= cruise_altitude_m",
         )
-        _require(self.safety_distance_m > 0, "safety_distance_m must be > 0")
-        _require(0 < self.sample_step_m <= 2.0, "sample_step_m must be within (0, 2]")
+        _finite("time_budget_s", self.time_budget_s)
         _require(self.time_budget_s > 0, "time_budget_s must be > 0")
 
 

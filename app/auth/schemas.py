@@ -9,6 +9,7 @@ from typing import Literal
 from pydantic import BaseModel, ConfigDict, Field
 
 from app.common.pagination import PageMeta
+from app.common.text import SafeName
 
 Role = Literal["admin", "operator", "dispatcher"]
 ROLES: tuple[Role, ...] = ("admin", "operator", "dispatcher")
@@ -30,7 +31,7 @@ class KeyCreate(BaseModel):
         description="Tenant name (created on first use). Resources are visible only to keys "
         "of the tenant that created them.",
     )
-    name: str | None = Field(default=None, max_length=200, description="A label for people.")
+    name: SafeName | None = Field(default=None, max_length=200, description="A label for people.")
 
 
 class KeyOut(BaseModel):

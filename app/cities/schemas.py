@@ -9,6 +9,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from app.common.geojson import ALTITUDE_REFERENCE, Feature, GroundPosition
 from app.common.pagination import PageMeta
+from app.common.text import SafeName
 from app.errors import ErrorItem
 
 CENTER_DESCRIPTION = (
@@ -21,7 +22,7 @@ CENTER_DESCRIPTION = (
 class CityCreate(BaseModel):
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
-    name: str = Field(min_length=1, max_length=200)
+    name: SafeName = Field(min_length=1, max_length=200)
     center: GroundPosition | None = Field(default=None, description=CENTER_DESCRIPTION)
 
 

@@ -7,8 +7,9 @@ from typing import Any, Literal, Self
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from app.common.geojson import ALTITUDE_REFERENCE, Geometry, Position
+from app.common.ranges import bounded
 from app.vehicles.schemas import VehicleProfile
-from core.model import PlanningParams
+from core.model import PLANNING_BOUNDS, VEHICLE_BOUNDS, PlanningParams
 
 _P = PlanningParams()
 
@@ -18,23 +19,20 @@ class LegOptions(BaseModel):
 
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
-    cruise_altitude_m: float = Field(
-        default=_P.cruise_altitude_m,
-        gt=0,
-        le=10_000,
-        description="Preferred cruise height (m AGL).",
+    cruise_altitude_m: float = bounded(
+        PLANNING_BOUNDS["cruise_altitude_m"],
+        _P.cruise_altitude_m,
+        "Preferred cruise height (m AGL).",
     )
-    max_altitude_m: float = Field(
-        default=_P.max_altitude_m,
-        gt=0,
-        le=10_000,
-        description="Ceiling (m AGL); at least cruise_altitude_m.",
+    max_altitude_m: float = bounded(
+        PLANNING_BOUNDS["max_altitude_m"],
+        _P.max_altitude_m,
+        "Ceiling (m AGL); at least cruise_altitude_m.",
     )
-    safety_distance_m: float = Field(
-        default=_P.safety_distance_m,
-        gt=0,
-        le=100,
-        description="Clearance kept from every building (m).",
+    safety_distance_m: float = bounded(
+        PLANNING_BOUNDS["safety_distance_m"],
+        _P.safety_distance_m,
+        "Clearance kept from every building (m); one of PLANNER_SAFETY_DISTANCES_M.",
     )
 
 
@@ -57,7 +55,12 @@ class VehicleChoice(BaseModel):
 class PathRequest(VehicleChoice):
     start: Position
     goal: Position
-    payload_kg: float = Field(default=0.0, ge=0, le=1000, description="Payload on board (kg).")
+    payload_kg: float = Field(
+        default=0.0,
+        ge=0,
+        le=VEHICLE_BOUNDS["max_payload_kg"].maximum,
+        description="Payload on board (kg); at most the vehicle's max_payload_kg.",
+    )
     options: LegOptions = LegOptions()
 
 

@@ -8,7 +8,9 @@ from typing import Literal
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 from app.common.geojson import ALTITUDE_REFERENCE, Feature, GroundPosition
+from app.common.text import SafeName
 from app.paths.schemas import LegOptions, VehicleChoice
+from core.model import VEHICLE_BOUNDS
 from core.routing.engine import DEFAULT_METHOD, METHODS
 
 PlanStatus = Literal["complete", "partial", "infeasible"]
@@ -17,9 +19,11 @@ PlanStatus = Literal["complete", "partial", "infeasible"]
 class Delivery(BaseModel):
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
-    id: str = Field(min_length=1, max_length=200)
+    id: SafeName = Field(min_length=1, max_length=200)
     location: GroundPosition
-    payload_kg: float = Field(ge=0, le=1000, description="Parcel mass (kg).")
+    payload_kg: float = Field(
+        ge=0, le=VEHICLE_BOUNDS["max_payload_kg"].maximum, description="Parcel mass (kg)."
+    )
 
 
 class PlanOptions(LegOptions):
@@ -29,7 +33,10 @@ class PlanOptions(LegOptions):
         json_schema_extra={"enum": list(METHODS)},
     )
     reserve_wh: float = Field(
-        default=0.0, ge=0, le=1_000_000, description="Battery energy kept back on every trip (Wh)."
+        default=0.0,
+        ge=0,
+        le=VEHICLE_BOUNDS["battery_wh"].maximum,
+        description="Battery energy kept back on every trip (Wh).",
     )
     seed: int = Field(default=0, ge=0, le=2**31 - 1, description="Seed of every random choice.")
     use_charging_stations: bool = Field(default=True, description="Plan with the city's stations.")

@@ -1,62 +1,46 @@
-"""Vehicle profile bodies. Defaults and bounds mirror the core's `Vehicle`; the upper bounds
-refuse absurd values (a 10-tonne "drone") before they reach the planner."""
+"""Vehicle profile bodies. Defaults and bounds are the core's (`Vehicle`, `VEHICLE_BOUNDS`), so
+an absurd value (a 0.001 degree climb, a 10-tonne "drone") is refused here with the field
+named, and OpenAPI shows every field's minimum and maximum."""
 
 from __future__ import annotations
 
 from datetime import datetime
-from typing import Annotated
+from typing import Any
 
 from pydantic import BaseModel, ConfigDict, Field, StrictBool
 
 from app.common.pagination import PageMeta
-from core.model import Vehicle
+from app.common.ranges import bounded
+from app.common.text import SafeName
+from core.model import VEHICLE_BOUNDS, Vehicle
 
 _D = Vehicle()
 
-Mass = Annotated[float, Field(gt=0, le=1000)]
-Angle = Annotated[float, Field(gt=0, lt=90)]
-Radius = Annotated[float, Field(gt=0, le=10_000)]
+
+def _field(name: str, description: str) -> Any:
+    return bounded(VEHICLE_BOUNDS[name], getattr(_D, name), description)
 
 
 class VehicleProfile(BaseModel):
-    """The drone's profile. Every field has the core's default."""
+    """The drone's profile. Every field has the core's default and documented range."""
 
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
-    empty_mass_kg: Mass = Field(
-        default=_D.empty_mass_kg, description="Airframe without battery (kg)."
+    empty_mass_kg: float = _field("empty_mass_kg", "Airframe without battery (kg).")
+    battery_mass_kg: float = _field("battery_mass_kg", "Battery (kg).")
+    max_payload_kg: float = _field("max_payload_kg", "Largest payload it can carry (kg).")
+    battery_wh: float = _field("battery_wh", "Usable battery energy (Wh).")
+    cruise_speed_mps: float = _field("cruise_speed_mps", "Cruise airspeed (m/s).")
+    lift_to_drag: float = _field("lift_to_drag", "Effective lift-to-drag ratio.")
+    efficiency: float = _field("efficiency", "End-to-end propulsion efficiency.")
+    min_turn_radius_m: float = _field("min_turn_radius_m", "Smallest horizontal turn radius (m).")
+    min_vertical_radius_m: float = _field(
+        "min_vertical_radius_m", "Smallest pull-up/push-over radius (m)."
     )
-    battery_mass_kg: Mass = Field(default=_D.battery_mass_kg, description="Battery (kg).")
-    max_payload_kg: float = Field(
-        default=_D.max_payload_kg, ge=0, le=1000, description="Largest payload it can carry (kg)."
-    )
-    battery_wh: float = Field(
-        default=_D.battery_wh, gt=0, le=1_000_000, description="Usable battery energy (Wh)."
-    )
-    cruise_speed_mps: float = Field(
-        default=_D.cruise_speed_mps, gt=0, le=100, description="Cruise airspeed (m/s)."
-    )
-    lift_to_drag: float = Field(
-        default=_D.lift_to_drag, gt=0, le=50, description="Effective lift-to-drag ratio."
-    )
-    efficiency: float = Field(
-        default=_D.efficiency, gt=0, le=1, description="End-to-end propulsion efficiency, (0, 1]."
-    )
-    min_turn_radius_m: Radius = Field(
-        default=_D.min_turn_radius_m, description="Smallest horizontal turn radius (m)."
-    )
-    min_vertical_radius_m: Radius = Field(
-        default=_D.min_vertical_radius_m, description="Smallest pull-up/push-over radius (m)."
-    )
-    max_climb_deg: Angle = Field(default=_D.max_climb_deg, description="Steepest climb (degrees).")
-    max_descent_deg: Angle = Field(
-        default=_D.max_descent_deg, description="Steepest descent (degrees)."
-    )
-    descent_recovery: float = Field(
-        default=_D.descent_recovery,
-        ge=0,
-        le=1,
-        description="Share of potential energy recovered descending, [0, 1].",
+    max_climb_deg: float = _field("max_climb_deg", "Steepest climb (degrees).")
+    max_descent_deg: float = _field("max_descent_deg", "Steepest descent (degrees).")
+    descent_recovery: float = _field(
+        "descent_recovery", "Share of potential energy recovered descending."
     )
     vertical_takeoff: StrictBool = Field(
         default=_D.vertical_takeoff, description="Takes off and lands vertically."
@@ -67,7 +51,7 @@ class VehicleProfile(BaseModel):
 
 
 class VehicleCreate(VehicleProfile):
-    name: str | None = Field(default=None, max_length=200)
+    name: SafeName | None = Field(default=None, max_length=200)
 
 
 class VehicleOut(VehicleCreate):
