@@ -12,6 +12,7 @@ from fastapi import FastAPI
 from fastapi.concurrency import run_in_threadpool
 from sqlalchemy.exc import SQLAlchemyError
 
+from app.auth.before_body import AuthenticateBeforeBody
 from app.auth.router import router as keys_router
 from app.auth.service import KeyService
 from app.charging_stations.router import router as stations_router
@@ -77,8 +78,11 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     )
     install_handlers(app)
     configure_logging()
-    app.add_middleware(RequestTimer, metrics=metrics)
+    # Outermost last: the access log and the timer see every answer; the key of a request
+    # with a body is checked before BodyLimit reads a byte of it.
     app.add_middleware(BodyLimit, settings=settings)
+    app.add_middleware(AuthenticateBeforeBody)
+    app.add_middleware(RequestTimer, metrics=metrics)
     app.add_middleware(AccessLog, enabled=settings.log_requests)
     for router in (
         ops_router,

@@ -14,12 +14,11 @@ from typing import Annotated
 from fastapi import Depends, Request, Security
 from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 
+from app.auth.before_body import PRINCIPAL_STATE_KEY
 from app.auth.schemas import Role
-from app.auth.service import KeyService, Principal
+from app.auth.service import Principal, principal_of_header
 from app.deps import SessionDep
-from app.errors import Forbidden, InvalidToken, Unauthenticated
-
-MAX_KEY_LENGTH = 200
+from app.errors import Forbidden
 
 bearer_scheme = HTTPBearer(
     auto_error=False,
@@ -32,21 +31,11 @@ BearerCredentials = Annotated[HTTPAuthorizationCredentials | None, Security(bear
 
 
 def authenticate(request: Request, session: SessionDep) -> Principal:
-    header = request.headers.get("authorization")
-    if header is None:
-        raise Unauthenticated()
-    scheme, _, secret = header.strip().partition(" ")
-    secret = secret.strip()
-    if (
-        scheme.lower() != "bearer"
-        or not secret
-        or len(secret) > MAX_KEY_LENGTH
-        or not (secret.isascii() and secret.isprintable())
-    ):
-        raise InvalidToken("expected `Authorization: Bearer <key>`")
-    principal = KeyService(session).authenticate(secret)
-    if principal is None:
-        raise InvalidToken("unknown or revoked key")
+    """The caller: the principal `AuthenticateBeforeBody` already established for a request
+    with a body, else the key of the Authorization header looked up now."""
+    principal = getattr(request.state, PRINCIPAL_STATE_KEY, None)
+    if not isinstance(principal, Principal):
+        principal = principal_of_header(request.headers.get("authorization"), session)
     request.state.tenant = principal.tenant
     return principal
 

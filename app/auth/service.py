@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from sqlalchemy.exc import SQLAlchemyError
 from sqlalchemy.orm import Session
 
 from app.auth.keys import generate_key, key_hash, key_prefix, matches
@@ -13,7 +14,13 @@ from app.auth.repository import AuthRepository
 from app.auth.schemas import KeyCreate, KeyCreated, KeyOut, KeyPage, Role
 from app.common.pagination import PageParams
 from app.db.base import utcnow
-from app.errors import KeyNotFound
+from app.errors import (
+    DatabaseUnavailable,
+    InvalidToken,
+    KeyNotFound,
+    Unauthenticated,
+    is_connection_error,
+)
 
 
 @dataclass(frozen=True)
@@ -100,3 +107,32 @@ class KeyService:
             return None
         finally:
             self.session.rollback()
+
+
+MAX_KEY_LENGTH = 200
+
+
+def principal_of_header(header: str | None, session: Session) -> Principal:
+    """The principal of an `Authorization: Bearer <key>` header (RFC 6750). No header: 401
+    `unauthenticated`; anything else than a good, active key: 401 `invalid_token`. A database
+    that cannot be reached is 503 `database_unavailable`, never a 401."""
+    if header is None:
+        raise Unauthenticated()
+    scheme, _, secret = header.strip().partition(" ")
+    secret = secret.strip()
+    if (
+        scheme.lower() != "bearer"
+        or not secret
+        or len(secret) > MAX_KEY_LENGTH
+        or not (secret.isascii() and secret.isprintable())
+    ):
+        raise InvalidToken("expected `Authorization: Bearer <key>`")
+    try:
+        principal = KeyService(session).authenticate(secret)
+    except SQLAlchemyError as exc:
+        if is_connection_error(exc):
+            raise DatabaseUnavailable("the database did not answer; retry later") from exc
+        raise
+    if principal is None:
+        raise InvalidToken("unknown or revoked key")
+    return principal

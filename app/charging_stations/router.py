@@ -14,11 +14,12 @@ from app.charging_stations.schemas import (
     StationUploadResult,
 )
 from app.charging_stations.service import StationService
-from app.common.json_body import decode_json
+from app.common.json_body import decode_upload
 from app.common.pagination import Paging
 from app.common.responses import GeoJSONResponse
 from app.deps import ResourcesDep, SessionDep
 from app.errors import problem_responses
+from app.ops.body_limit import upload_file
 
 router = APIRouter(prefix="/v1/cities/{city_id}/charging-stations", tags=["charging stations"])
 
@@ -60,8 +61,8 @@ async def replace_stations(
     """Replace the city's charging stations. Any invalid feature gives 422 listing every one,
     and nothing is stored. Limits: PLANNER_MAX_UPLOAD_BYTES (413 `payload_too_large`),
     PLANNER_MAX_STATIONS_PER_CITY stations (1,000; 422 `too_many_stations`)."""
-    body = await request.body()
-    return await run_in_threadpool(lambda: stations.replace(city_id, decode_json(body)))
+    upload = upload_file(request)
+    return await run_in_threadpool(lambda: stations.replace(city_id, decode_upload(upload)))
 
 
 @router.get("", response_class=GeoJSONResponse, responses=problem_responses(404, 422))

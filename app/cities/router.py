@@ -20,11 +20,12 @@ from app.cities.schemas import (
 )
 from app.cities.service import CityService
 from app.common.etag import parse_if_match, version_etag
-from app.common.json_body import decode_json
+from app.common.json_body import decode_upload
 from app.common.pagination import Paging
 from app.common.responses import GeoJSONResponse
 from app.deps import ResourcesDep, SessionDep
 from app.errors import problem_responses
+from app.ops.body_limit import upload_file
 
 router = APIRouter(prefix="/v1/cities", tags=["cities"])
 
@@ -171,7 +172,7 @@ async def upload_buildings(
     `payload_too_large`), PLANNER_MAX_BUILDINGS_PER_CITY features (50,000; 422
     `too_many_buildings`), PLANNER_MAX_VERTICES_PER_BUILDING positions per feature (5,000; 422
     `too_many_vertices`)."""
-    body = await request.body()
+    upload = upload_file(request)
     settings = resources.settings
     rule = HeightRule(
         height_property,
@@ -183,7 +184,7 @@ async def upload_buildings(
     tags = parse_if_match(if_match)
     result = await run_in_threadpool(
         lambda: buildings.upload(
-            city_id, decode_json(body), rule, id_property, on_invalid == "skip", tags
+            city_id, decode_upload(upload), rule, id_property, on_invalid == "skip", tags
         )
     )
     response.headers["ETag"] = version_etag(result.version)

@@ -3,25 +3,83 @@
 The declared Content-Length is checked first (an oversized request is refused without reading
 a byte of it); a body without one (chunked) is read up to the limit and refused the moment it
 goes past. Uploads (building and station collections) and every other request have separate
-limits. The accepted body is buffered and replayed to the app: every endpoint reads its body
-whole anyway, so this costs no extra memory beyond one copy of an accepted body.
+limits. A small body (at most PLANNER_MAX_REQUEST_BYTES) is buffered and replayed to the app;
+an upload is streamed into a temporary file as it arrives (in memory up to
+`UPLOAD_SPOOL_MEMORY_BYTES`, on disk beyond), so a slow 64 MiB upload holds a megabyte of
+memory while it is received, not 64 MiB. The endpoint reads it from `upload_file(request)`.
 
 NUL characters are refused anywhere in a request (path, query, JSON body) with 422
 `invalid_characters`: PostgreSQL text cannot hold them (the statement would fail with a 500),
 SQLite would store them silently, and no field of this API needs one. In JSON a NUL can only
-appear escaped, as `\u0000` preceded by an even number of backslashes.
+appear escaped, as `\u0000` preceded by an even number of backslashes; `NulScanner` finds one
+across the chunks a body arrives in.
+
+This middleware runs after `AuthenticateBeforeBody`: no byte of a body is read before its key
+is known to be good.
 """
 
 from __future__ import annotations
 
+import io
 import re
+import tempfile
+from typing import IO
 
+from fastapi import Request
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 from app.errors import InvalidCharacters, PayloadTooLarge, problem_response
 from app.settings import Settings
 
 UPLOAD_PATH = re.compile(r"^/v1/cities/[^/]+/(buildings|charging-stations)/?$")
+UPLOAD_SPOOL_MEMORY_BYTES = 1024 * 1024
+"""An upload up to this size stays in memory; a larger one is spooled to a temporary file."""
+UPLOAD_STATE_KEY = "upload_file"
+UNPAIRED_SURROGATE_HINT = re.compile(rb"\\u[dD][89a-fA-F]")
+"""A JSON escape of a UTF-16 surrogate: the body may hold a lone one (`decode_upload` checks)."""
+
+JSON_NUL = re.compile(rb"(?<!\\)(?:\\\\)*\\u0000")
+_ESCAPE_LENGTH = len(rb"\u0000")
+
+
+class NulScanner:
+    """Finds a raw NUL byte or an unescaped `\\u0000` in a body fed chunk by chunk.
+
+    An escape can straddle two chunks, and whether it is one depends on the parity of the run
+    of backslashes before it, which can be arbitrarily long. The scanner keeps the last bytes
+    of what it has seen, and in place of the backslash run before them a run of the same parity
+    behind a sentinel byte: constant memory, exact answers."""
+
+    def __init__(self) -> None:
+        self._tail = b""
+        self.surrogate_escape_seen = False
+
+    def feed(self, chunk: bytes) -> bool:
+        """True when the body so far holds a NUL."""
+        data = self._tail + chunk
+        if b"\x00" in chunk or JSON_NUL.search(data):
+            return True
+        if UNPAIRED_SURROGATE_HINT.search(data):
+            self.surrogate_escape_seen = True
+        window = max(0, len(data) - (_ESCAPE_LENGTH - 1))
+        before = data[:window]
+        backslashes = len(before) - len(before.rstrip(b"\\"))
+        self._tail = b"x" + b"\\" * (backslashes % 2) + data[window:] if window else data
+        return False
+
+
+class SpooledUpload:
+    """An upload body as received: its file (rewound) and what the scan noticed."""
+
+    def __init__(self, file: IO[bytes], may_hold_surrogates: bool) -> None:
+        self.file = file
+        self.may_hold_surrogates = may_hold_surrogates
+
+
+def upload_file(request: Request) -> SpooledUpload:
+    """The spooled body of an upload request (set by `BodyLimit`)."""
+    upload: SpooledUpload = request.scope["state"][UPLOAD_STATE_KEY]
+    return upload
 
 
 class BodyLimit:
@@ -29,10 +87,8 @@ class BodyLimit:
         self.app = app
         self.settings = settings
 
-    def limit_for(self, scope: Scope) -> int:
-        if scope["method"] == "PUT" and UPLOAD_PATH.match(scope["path"]):
-            return self.settings.max_upload_bytes
-        return self.settings.max_request_bytes
+    def is_upload(self, scope: Scope) -> bool:
+        return scope["method"] == "PUT" and UPLOAD_PATH.match(scope["path"]) is not None
 
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
         if scope["type"] != "http":
@@ -44,47 +100,60 @@ class BodyLimit:
         if scope["method"] in ("GET", "HEAD", "OPTIONS", "DELETE"):
             await self.app(scope, receive, send)
             return
-        limit = self.limit_for(scope)
+        upload = self.is_upload(scope)
+        limit = self.settings.max_upload_bytes if upload else self.settings.max_request_bytes
         declared = _content_length(scope)
         if declared is not None and declared > limit:
-            await self._refuse(scope, receive, send, limit)
+            await _refuse_size(scope, receive, send, limit)
             return
-        chunks: list[bytes] = []
-        size = 0
-        while True:
-            message = await receive()
-            if message["type"] == "http.disconnect":
-                return
-            chunk = message.get("body", b"")
-            size += len(chunk)
-            if size > limit:
-                await self._refuse(scope, receive, send, limit)
-                return
-            chunks.append(chunk)
-            if not message.get("more_body", False):
-                break
-        body = b"".join(chunks)
-        if JSON_NUL.search(body) or b"\x00" in body:
-            await _refuse_nul(scope, receive, send)
-            return
-        replayed = False
+        with _sink(upload) as sink:
+            scanner = NulScanner()
+            size = 0
+            while True:
+                message = await receive()
+                if message["type"] == "http.disconnect":
+                    return
+                chunk = message.get("body", b"")
+                size += len(chunk)
+                if size > limit:
+                    await _refuse_size(scope, receive, send, limit)
+                    return
+                if scanner.feed(chunk):
+                    await _refuse_nul(scope, receive, send)
+                    return
+                sink.write(chunk)
+                if not message.get("more_body", False):
+                    break
+            sink.seek(0)
+            if upload:
+                state = scope.setdefault("state", {})
+                state[UPLOAD_STATE_KEY] = SpooledUpload(sink, scanner.surrogate_escape_seen)
+                body = b""
+            else:
+                body = sink.read()
+            replayed = False
 
-        async def replay() -> Message:
-            nonlocal replayed
-            if not replayed:
-                replayed = True
-                return {"type": "http.request", "body": body, "more_body": False}
-            return await receive()
+            async def replay() -> Message:
+                nonlocal replayed
+                if not replayed:
+                    replayed = True
+                    return {"type": "http.request", "body": body, "more_body": False}
+                return await receive()
 
-        await self.app(scope, replay, send)
-
-    async def _refuse(self, scope: Scope, receive: Receive, send: Send, limit: int) -> None:
-        error = PayloadTooLarge(f"the body is larger than this endpoint's limit of {limit} bytes")
-        response = problem_response(error.problem(), {"Connection": "close"})
-        await response(scope, receive, send)
+            await self.app(scope, replay, send)
 
 
-JSON_NUL = re.compile(rb"(?<!\\)(?:\\\\)*\\u0000")
+def _sink(upload: bool) -> IO[bytes]:
+    """Where a body goes while it arrives: a spooled file for an upload, memory otherwise."""
+    if upload:
+        return tempfile.SpooledTemporaryFile(max_size=UPLOAD_SPOOL_MEMORY_BYTES)
+    return io.BytesIO()
+
+
+async def _refuse_size(scope: Scope, receive: Receive, send: Send, limit: int) -> None:
+    error = PayloadTooLarge(f"the body is larger than this endpoint's limit of {limit} bytes")
+    response = problem_response(error.problem(), {"Connection": "close"})
+    await response(scope, receive, send)
 
 
 async def _refuse_nul(scope: Scope, receive: Receive, send: Send) -> None:

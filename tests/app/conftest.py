@@ -8,6 +8,7 @@ from __future__ import annotations
 import os
 from collections.abc import Callable, Iterator
 from contextlib import ExitStack
+from pathlib import Path
 from typing import Any
 
 import pytest
@@ -117,6 +118,34 @@ def api_keys(client: TestClient) -> dict[str, dict[str, str]]:
     """`api_keys[tenant][role]`: keys of the `client` fixture's app."""
     keys: dict[str, dict[str, str]] = client.app.state.test_keys  # type: ignore[attr-defined]
     return keys
+
+
+@pytest.fixture(params=BACKENDS)
+def server_environment(
+    request: pytest.FixtureRequest, tmp_path: Path, worker_id: str
+) -> Iterator[dict[str, str]]:
+    """PLANNER_* variables of a real uvicorn (`tests.app.faults.Server`) on a SQLite file or
+    in a PostgreSQL schema of its own, with the admin key `SERVER_ADMIN_KEY`."""
+    base = {"PLANNER_ADMIN_API_KEY": SERVER_ADMIN_KEY, "PLANNER_LOG_REQUESTS": "false"}
+    if request.param == "sqlite":
+        yield {**base, "PLANNER_DATABASE_URL": f"sqlite:///{tmp_path / 'server.db'}"}
+        return
+    if not POSTGRES_URL:
+        pytest.skip("PLANNER_TEST_POSTGRES_URL is not set")
+    schema = f"server_{worker_id}_{os.getpid()}"
+    admin = build_engine(Settings(database_url=POSTGRES_URL))
+    with admin.begin() as connection:
+        connection.execute(text(f'DROP SCHEMA IF EXISTS "{schema}" CASCADE'))
+        connection.execute(text(f'CREATE SCHEMA "{schema}"'))
+    try:
+        yield {**base, "PLANNER_DATABASE_URL": POSTGRES_URL, "PLANNER_DATABASE_SCHEMA": schema}
+    finally:
+        with admin.begin() as connection:
+            connection.execute(text(f'DROP SCHEMA IF EXISTS "{schema}" CASCADE'))
+        admin.dispose()
+
+
+SERVER_ADMIN_KEY = "server-test-admin-key-0123456789"
 
 
 def bearer(key: str) -> dict[str, str]:

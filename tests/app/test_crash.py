@@ -5,46 +5,17 @@ processes on SQLite files and (when configured) PostgreSQL."""
 from __future__ import annotations
 
 import contextlib
-import os
 import sqlite3
 import threading
 import time
-from collections.abc import Iterator
-from pathlib import Path
 
 import httpx
-import pytest
-from sqlalchemy import text
 
-from app.db.engine import build_engine
-from app.settings import Settings
+from tests.app.conftest import SERVER_ADMIN_KEY
 from tests.app.faults import Server
 from tests.app.helpers import CENTER, grid_city, lonlat
 
-KEY = "crash-test-admin-key-0123456789"
-HEADERS = {"Authorization": f"Bearer {KEY}"}
-
-
-@pytest.fixture(params=["sqlite", pytest.param("postgres", marks=pytest.mark.postgres)])
-def environment(request: pytest.FixtureRequest, tmp_path: Path) -> Iterator[dict[str, str]]:
-    base = {"PLANNER_ADMIN_API_KEY": KEY, "PLANNER_LOG_REQUESTS": "false"}
-    if request.param == "sqlite":
-        yield {**base, "PLANNER_DATABASE_URL": f"sqlite:///{tmp_path / 'crash.db'}"}
-        return
-    url = os.environ.get("PLANNER_TEST_POSTGRES_URL")
-    if not url:
-        pytest.skip("PLANNER_TEST_POSTGRES_URL is not set")
-    schema = f"crash_{os.getpid()}"
-    admin = build_engine(Settings(database_url=url))
-    with admin.begin() as connection:
-        connection.execute(text(f'DROP SCHEMA IF EXISTS "{schema}" CASCADE'))
-        connection.execute(text(f'CREATE SCHEMA "{schema}"'))
-    try:
-        yield {**base, "PLANNER_DATABASE_URL": url, "PLANNER_DATABASE_SCHEMA": schema}
-    finally:
-        with admin.begin() as connection:
-            connection.execute(text(f'DROP SCHEMA IF EXISTS "{schema}" CASCADE'))
-        admin.dispose()
+HEADERS = {"Authorization": f"Bearer {SERVER_ADMIN_KEY}"}
 
 
 def _assert_consistent_city(http: httpx.Client, city_id: str) -> int:
@@ -71,7 +42,8 @@ def _in_background(target: object) -> threading.Thread:
     return thread
 
 
-def test_sigkill_during_upload_and_plans(environment: dict[str, str]) -> None:
+def test_sigkill_during_upload_and_plans(server_environment: dict[str, str]) -> None:
+    environment = server_environment
     server = Server(environment)
     server.start()
     try:
