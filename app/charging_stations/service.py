@@ -74,7 +74,12 @@ class StationService:
             raise CityNotFound(f"no city with id {city_id!r}")
 
     def replace(self, city_id: str, document: Any) -> StationUploadResult:
+        """Validate, then replace the set with the city row locked (as building uploads do):
+        concurrent replacements then run one after the other, each deleting what the one
+        before it wrote, so the city holds exactly one upload's stations, never a merge of
+        several (over the limit) and never a duplicate-id failure."""
         self._require_city(city_id)
+        self.session.rollback()  # end the read: the lock below must be the first statement
         features = feature_list(document)
         if len(features) > self.max_stations:
             raise TooManyStations(
@@ -96,6 +101,8 @@ class StationService:
             )
         if errors:
             raise InvalidFeatures(f"{len(errors)} invalid feature(s); nothing was stored", errors)
+        if self.cities.lock(city_id, self.tenant_id) is None:
+            raise CityNotFound(f"no city with id {city_id!r}")
         self.stations.replace(city_id, rows)
         self.session.commit()
         return StationUploadResult(city_id=city_id, station_count=len(rows))
