@@ -1,7 +1,8 @@
 """Command line: `python -m app migrate` (alembic upgrade head on PLANNER_DATABASE_URL),
 `python -m app seed-demo` (migrate, then create the demo city, stations and vehicle in the
 tenant `default`; `--print-key` also creates a dispatcher-capable admin key for it and prints
-it), and `python -m app keys create --role ROLE --tenant NAME` (prints a new key, once)."""
+it), and `python -m app keys create --role ROLE --tenant NAME` (prints a new key, once; an admin key
+made here is a platform key, which manages the keys of every tenant)."""
 
 from __future__ import annotations
 
@@ -50,12 +51,12 @@ def main(argv: list[str] | None = None) -> int:
                     f"{'created' if created else 'already present'}"
                 )
                 if args.print_key:
-                    key = KeyService(session).create(
+                    key = KeyService(session).create_platform(
                         KeyCreate(role="admin", tenant=DEFAULT_TENANT_ID, name="seed-demo")
                     )
                     print(f"API key (admin, tenant {DEFAULT_TENANT_ID!r}): {key.key}")
             elif args.command == "keys":
-                key = KeyService(session).create(
+                key = KeyService(session).create_platform(
                     KeyCreate(role=args.role, tenant=args.tenant, name=args.name)
                 )
                 print(key.key)

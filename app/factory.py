@@ -41,8 +41,10 @@ and landing are part of each leg. Every FeatureCollection returned carries
 **Authentication**: every endpoint but `/healthz`, `/readyz` (and `/metrics` unless
 PLANNER_METRICS_REQUIRE_KEY) needs `Authorization: Bearer <key>`; 401 with `WWW-Authenticate`
 when the key is missing (`unauthenticated`) or bad (`invalid_token`), 403 `forbidden` when its
-role may not call the endpoint. Roles: `admin` (keys of every tenant, plus operator and
-dispatcher rights in its tenant), `operator` (cities, buildings, stations, vehicles),
+role may not call the endpoint. Roles: `admin` (keys of its own tenant, plus operator and
+dispatcher rights in it; the platform admin, PLANNER_ADMIN_API_KEY or `python -m app keys
+create --role admin`, manages every tenant's keys), `operator` (cities, buildings, stations,
+vehicles),
 `dispatcher` (paths and plans; reads cities and vehicles). Every resource belongs to the tenant
 of the key that created it; another tenant's resource answers 404 like a missing one.
 

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # One command on a fresh machine: create .venv, install, migrate, seed the demo city (idempotent)
 # and serve the API on http://127.0.0.1:8000 (SQLite under ./var unless PLANNER_DATABASE_URL is set).
-# Every /v1 endpoint needs `Authorization: Bearer <key>`: the admin key is PLANNER_ADMIN_API_KEY
+# Every /v1 endpoint needs `Authorization: Bearer <key>`: the platform admin key is PLANNER_ADMIN_API_KEY
 # when set, else one generated on the first run and kept in ./var/admin-api-key (mode 600).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -20,5 +20,5 @@ if [ -z "${PLANNER_ADMIN_API_KEY:-}" ]; then
 fi
 export PLANNER_ADMIN_API_KEY
 echo "Serving the planner API on http://${HOST}:${PORT} (docs: http://${HOST}:${PORT}/docs; demo city and vehicle id: demo)"
-echo "Authenticate with: -H 'Authorization: Bearer ${PLANNER_ADMIN_API_KEY}'  (admin key of tenant 'default'; kept in var/admin-api-key unless PLANNER_ADMIN_API_KEY is set)"
+echo "Authenticate with: -H 'Authorization: Bearer ${PLANNER_ADMIN_API_KEY}'  (platform admin key, tenant 'default'; kept in var/admin-api-key unless PLANNER_ADMIN_API_KEY is set)"
 PLANNER_MIGRATE_ON_STARTUP=false exec .venv/bin/python -m uvicorn app.main:app --host "$HOST" --port "$PORT" --no-access-log

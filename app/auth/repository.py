@@ -36,16 +36,24 @@ class AuthRepository:
     def key_by_hash(self, digest: str) -> ApiKey | None:
         return self.session.scalar(select(ApiKey).where(ApiKey.key_hash == digest))
 
-    def active_by_prefix(self, prefix: str) -> Sequence[Row[str, str, str, str, str]]:
-        """(id, tenant id, tenant name, role, hash) of the unrevoked keys with this prefix."""
+    def active_by_prefix(self, prefix: str) -> Sequence[Row[str, str, str, str, str, bool]]:
+        """(id, tenant id, tenant name, role, hash, platform) of the unrevoked keys with this
+        prefix."""
         return self.session.execute(
-            select(ApiKey.id, ApiKey.tenant_id, Tenant.name, ApiKey.role, ApiKey.key_hash)
+            select(
+                ApiKey.id,
+                ApiKey.tenant_id,
+                Tenant.name,
+                ApiKey.role,
+                ApiKey.key_hash,
+                ApiKey.platform,
+            )
             .join(Tenant, Tenant.id == ApiKey.tenant_id)
             .where(ApiKey.prefix == prefix, ApiKey.revoked_at.is_(None))
         ).all()
 
     def page(
-        self, tenant: str | None, after_id: str | None, limit: int
+        self, tenant: str | None, after_id: str | None, limit: int, include_platform: bool
     ) -> Sequence[Row[ApiKey, str]]:
         query = (
             select(ApiKey, Tenant.name)
@@ -55,6 +63,8 @@ class AuthRepository:
         )
         if tenant is not None:
             query = query.where(Tenant.name == tenant)
+        if not include_platform:
+            query = query.where(ApiKey.platform.is_(False))
         if after_id is not None:
             query = query.where(ApiKey.id > after_id)
         return self.session.execute(query).all()

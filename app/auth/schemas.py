@@ -16,9 +16,11 @@ ROLES: tuple[Role, ...] = ("admin", "operator", "dispatcher")
 TENANT_PATTERN = r"^[a-z0-9][a-z0-9_-]{0,31}$"
 
 ROLE_DESCRIPTION = (
-    "`admin`: manages the keys of every tenant, and has operator and dispatcher rights in its "
-    "own tenant. `operator`: cities, buildings, charging stations, vehicles. `dispatcher`: "
-    "paths and plans; reads cities, buildings, stations and vehicles."
+    "`admin`: manages the keys of its own tenant, and has operator and dispatcher rights in "
+    "it (a platform admin, the bootstrap key from PLANNER_ADMIN_API_KEY or `python -m app keys "
+    "create --role admin`, manages the keys of every tenant). `operator`: cities, buildings, "
+    "charging stations, vehicles. `dispatcher`: paths and plans; reads cities, buildings, "
+    "stations and vehicles."
 )
 
 
@@ -29,19 +31,26 @@ class KeyCreate(BaseModel):
     tenant: str = Field(
         pattern=TENANT_PATTERN,
         description="Tenant name (created on first use). Resources are visible only to keys "
-        "of the tenant that created them.",
+        "of the tenant that created them. A tenant admin may name only its own tenant.",
     )
     name: SafeName | None = Field(default=None, max_length=200, description="A label for people.")
 
 
 class KeyOut(BaseModel):
     id: str
-    prefix: str = Field(description="The key's first characters, to recognise it in lists.")
+    prefix: str | None = Field(
+        description="The key's first characters, to recognise it in lists; null for a platform "
+        "key (no part of the bootstrap key is ever shown)."
+    )
     role: Role
     tenant: str
     name: str | None
     created_at: datetime
     revoked_at: datetime | None
+    platform: bool = Field(
+        description="A platform key (bootstrap admin) manages the keys of every tenant; only "
+        "platform admins see them listed."
+    )
 
 
 class KeyCreated(KeyOut):

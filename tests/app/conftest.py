@@ -93,7 +93,8 @@ TENANTS = ("default", "other")
 def _client(settings: Settings) -> Iterator[TestClient]:
     """A client of a fresh app whose requests carry the admin key of the tenant `default`
     (admin keys hold every role, so tests of other features need not care about roles).
-    Keys of every role in the tenants `default` and `other` are in `app.state.test_keys`."""
+    Keys of every role in the tenants `default` and `other`, and a platform admin key, are in
+    `app.state.test_keys`."""
     app = create_app(settings)
     with TestClient(app, raise_server_exceptions=False) as test_client:
         app.state.test_keys = _make_keys(app)
@@ -103,12 +104,18 @@ def _client(settings: Settings) -> Iterator[TestClient]:
 
 
 def _make_keys(app: Any) -> dict[str, dict[str, str]]:
-    keys: dict[str, dict[str, str]] = {}
+    """Tenant keys of every role (the admins are tenant admins) and, as `keys["platform"]
+    ["admin"]`, a platform admin of the tenant `default` (as PLANNER_ADMIN_API_KEY makes)."""
     with app.state.resources.sessionmaker() as session:
         service = KeyService(session)
+        platform = service.create_platform(KeyCreate(role="admin", tenant="default"))
+        principal = service.authenticate(platform.key)
+        assert principal is not None and principal.platform
+        keys = {"platform": {"admin": platform.key}}
         for tenant in TENANTS:
             keys[tenant] = {
-                role: service.create(KeyCreate(role=role, tenant=tenant)).key for role in ROLES
+                role: service.create(KeyCreate(role=role, tenant=tenant), principal).key
+                for role in ROLES
             }
     return keys
 

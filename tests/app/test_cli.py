@@ -57,6 +57,23 @@ def test_keys_create_prints_a_working_key_once(tmp_path: Path) -> None:
         assert client.get("/v1/cities/demo").status_code == 401
 
 
+def test_an_admin_key_from_the_command_line_is_a_platform_key(tmp_path: Path) -> None:
+    """Issue 10.5: the command line makes the bootstrap admin, which manages every tenant's
+    keys; an admin key it mints for a tenant manages that tenant's only."""
+    url = f"sqlite:///{tmp_path / 'platform.db'}"
+    platform = _run(url, "keys", "create", "--role", "admin", "--tenant", "default").strip()
+    with TestClient(create_app(Settings(database_url=url, migrate_on_startup=False))) as client:
+        client.headers["Authorization"] = f"Bearer {platform}"
+        created = client.post("/v1/keys", json={"role": "admin", "tenant": "acme"})
+        assert created.status_code == 201 and created.json()["platform"] is False
+        tenant_admin = {"Authorization": f"Bearer {created.json()['key']}"}
+        other = {"role": "dispatcher", "tenant": "default"}
+        assert client.post("/v1/keys", json=other, headers=tenant_admin).status_code == 403
+        listed = client.get("/v1/keys").json()["items"]
+        assert [item["platform"] for item in listed] == [True, False]
+        assert listed[0]["prefix"] is None and platform[:6] not in client.get("/v1/keys").text
+
+
 def test_migrate(tmp_path: Path) -> None:
     url = f"sqlite:///{tmp_path / 'm.db'}"
     _run(url, "migrate")

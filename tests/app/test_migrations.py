@@ -127,3 +127,39 @@ def test_foreign_keys_are_on_after_migrating(tmp_path: Path) -> None:
             assert connection.exec_driver_sql("PRAGMA foreign_keys").scalar() == 1
     finally:
         engine.dispose()
+
+
+def test_only_the_bootstrap_admin_keys_become_platform_keys(engine: Engine) -> None:
+    """0004: an admin key named as PLANNER_ADMIN_API_KEY or seed-demo stores it is a platform
+    key; every other admin key (minted through POST /v1/keys) becomes a tenant admin."""
+    config = alembic_config()
+    with engine.begin() as connection:
+        config.attributes["connection"] = connection
+        command.upgrade(config, "0003")
+    rows = [
+        ("k1", "admin", "PLANNER_ADMIN_API_KEY"),
+        ("k2", "admin", None),
+        ("k3", "admin", "seed-demo"),
+        ("k4", "dispatcher", "PLANNER_ADMIN_API_KEY"),
+    ]
+    with engine.begin() as connection:
+        for key_id, role, name in rows:
+            connection.execute(
+                text(
+                    "INSERT INTO api_keys (id, tenant_id, role, prefix, key_hash, name, "
+                    "created_at) VALUES (:id, 'default', :role, 'p', :hash, :name, :now)"
+                ),
+                {
+                    "id": key_id,
+                    "role": role,
+                    "hash": key_id * 16,
+                    "name": name,
+                    "now": "2026-01-01",
+                },
+            )
+    upgrade_to_head(engine)
+    with engine.connect() as connection:
+        platform = connection.execute(
+            text("SELECT id FROM api_keys WHERE platform ORDER BY id")
+        ).scalars()
+        assert list(platform) == ["k1", "k3"]

@@ -106,7 +106,8 @@ def test_roles(client: TestClient, api_keys: Keys) -> None:
     assert_problem(client.get("/v1/keys", headers=dispatcher), 403, "forbidden")
 
 
-def test_key_lifecycle(client: TestClient) -> None:
+def test_key_lifecycle(client: TestClient, api_keys: Keys) -> None:
+    client.headers["Authorization"] = f"Bearer {api_keys['platform']['admin']}"
     created = client.post("/v1/keys", json={"role": "dispatcher", "tenant": "acme", "name": "d1"})
     assert created.status_code == 201, created.text
     body = created.json()
