@@ -46,6 +46,11 @@ class Problem(BaseModel):
     code: str = Field(description="Stable error code, e.g. `city_not_found`, `no_path`.")
     detail: str | None = None
     errors: list[ErrorItem] | None = None
+    request_id: str | None = Field(
+        default=None,
+        description="On a 500 `internal_error`: the request's id (also in X-Request-ID and in "
+        "the service's log); quote it when reporting the fault.",
+    )
 
 
 class ProblemError(Exception):
@@ -291,6 +296,19 @@ class IdempotencyKeyReused(UnprocessableError):
     title = "This Idempotency-Key was used with a different request body"
 
 
+class InvalidIdempotencyKey(UnprocessableError):
+    code = "invalid_idempotency_key"
+    title = "Idempotency-Key must be 1-255 printable ASCII characters"
+
+
+class NonFiniteResult(UnprocessableError):
+    """A computed number (energy, length, duration) came out infinite or NaN: the documented
+    ranges make this impossible, so reaching it means inputs the ranges missed."""
+
+    code = "non_finite_result"
+    title = "The answer would hold a number out of range"
+
+
 class IdempotencyInProgress(ProblemError):
     status = 409
     code = "idempotency_request_in_progress"
@@ -426,9 +444,16 @@ async def _handle_sqlalchemy(request: Request, exc: Exception) -> JSONResponse:
     return await _handle_unexpected(request, exc)
 
 
-async def _handle_unexpected(_request: Request, exc: Exception) -> JSONResponse:
-    logger.exception("unhandled error", exc_info=exc)
-    return problem_response(ProblemError().problem())
+async def _handle_unexpected(request: Request, exc: Exception) -> JSONResponse:
+    """A bug (an `UnsafePathError` from the planner's own verifier among them): never hidden
+    behind a 4xx, answered 500 `internal_error` with the request id, and logged with it. This
+    handler answers outside the access-log middleware, so it sets X-Request-ID itself."""
+    request_id = request.scope.get("state", {}).get("request_id")
+    logger.error("unhandled error (request %s): %s", request_id, type(exc).__name__, exc_info=exc)
+    problem = ProblemError().problem()
+    problem.request_id = request_id
+    headers = {"X-Request-ID": request_id} if request_id else None
+    return problem_response(problem, headers)
 
 
 def install_handlers(app: FastAPI) -> None:

@@ -12,8 +12,8 @@ from app.charging_stations.schemas import StationCollection, StationUploadResult
 from app.cities.geojson_import import MAX_ID_LENGTH, feature_list
 from app.cities.repository import CityRepository
 from app.common.geojson import Feature, Geometry
-from app.common.pagination import PageParams
-from app.errors import CityNotFound, ErrorItem, InvalidCursor, InvalidFeatures, TooManyStations
+from app.common.pagination import PageParams, integer_cursor
+from app.errors import CityNotFound, ErrorItem, InvalidFeatures, TooManyStations
 
 
 class _Bad(Exception):
@@ -109,9 +109,7 @@ class StationService:
 
     def page(self, city_id: str, page: PageParams) -> StationCollection:
         self._require_city(city_id)
-        if page.cursor is not None and not (page.cursor.isascii() and page.cursor.isdigit()):
-            raise InvalidCursor()
-        after = int(page.cursor) if page.cursor is not None else 0
+        after = integer_cursor(page.cursor) if page.cursor is not None else 0
         records = self.stations.page(city_id, after, page.limit + 1)
         features = [
             Feature(

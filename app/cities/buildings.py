@@ -30,7 +30,7 @@ from app.cities.schemas import BuildingCollection, BuildingUploadResult
 from app.cities.service import CityService, city_out
 from app.common.etag import if_match_passes, version_etag
 from app.common.geojson import Feature, Geometry
-from app.common.pagination import PageParams
+from app.common.pagination import PageParams, integer_cursor
 from app.errors import (
     CityIndexBuilding,
     CityNotFound,
@@ -311,9 +311,7 @@ def _rows(version_id: int, parsed: ParsedBuildings, footprints: np.ndarray) -> l
 
 def _parse_cursor(cursor: str) -> tuple[int, int]:
     version, _, index = cursor.partition("i")
-    if not (cursor.isascii() and version.isdigit() and index.isdigit()):
-        raise InvalidCursor()
-    return int(version), int(index)
+    return integer_cursor(version), integer_cursor(index)
 
 
 def _building_feature(row: Any, projection: LocalProjection, safety_distance_m: float) -> Feature:

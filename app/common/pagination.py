@@ -39,3 +39,14 @@ def page_params(
 
 
 Paging = Annotated[PageParams, Depends(page_params)]
+
+MAX_INTEGER_CURSOR = 2**31 - 1
+"""The largest number a cursor may hold: the columns it is compared with are 32-bit integers,
+and a larger one would fail in the database (SQLite overflows, PostgreSQL refuses), a 500."""
+
+
+def integer_cursor(text: str) -> int:
+    """A cursor part that is a row number or version: ASCII digits, at most MAX_INTEGER_CURSOR."""
+    if not (text.isascii() and text.isdigit()) or int(text) > MAX_INTEGER_CURSOR:
+        raise InvalidCursor()
+    return int(text)

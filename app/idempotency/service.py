@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import re
 import time
 from dataclasses import dataclass
 from datetime import timedelta
@@ -28,7 +29,12 @@ from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
 from app.db.base import utcnow
-from app.errors import IdempotencyInProgress, IdempotencyKeyReused, ProblemError
+from app.errors import (
+    IdempotencyInProgress,
+    IdempotencyKeyReused,
+    InvalidIdempotencyKey,
+    ProblemError,
+)
 from app.idempotency.models import IdempotencyRecord
 
 PURGE_INTERVAL_S = 3600.0
@@ -43,11 +49,24 @@ def fingerprint(body: BaseModel) -> str:
     return hashlib.sha256(canonical.encode("utf-8")).hexdigest()
 
 
+MAX_KEY_LENGTH = 255
+"""Characters of a key (the column's width; more failed on PostgreSQL with a 500)."""
+PRINTABLE_ASCII = re.compile(r"[ -~]*[!-~][ -~]*")
+
+
 def normalise_key(raw: str) -> str:
-    """The key as an RFC 8941 sf-string (`"abc"`) or, leniently, bare (`abc`)."""
+    """The key as an RFC 8941 sf-string (`"abc"`) or, leniently, bare (`abc`): 1-255 printable
+    ASCII characters, not all spaces. Anything else, the empty key `""` included, is 422
+    `invalid_idempotency_key` (an empty key used to be ignored: the client thought it was
+    protected from double submission and was not)."""
     key = raw.strip()
     if len(key) >= 2 and key[0] == key[-1] == '"':
         key = key[1:-1]
+    if len(key) > MAX_KEY_LENGTH or not PRINTABLE_ASCII.fullmatch(key):
+        raise InvalidIdempotencyKey(
+            f"Idempotency-Key must be 1 to {MAX_KEY_LENGTH} printable ASCII characters "
+            "(quoted or bare), not all spaces"
+        )
     return key
 
 

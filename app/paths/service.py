@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import time
 from typing import Any
 
@@ -10,6 +11,7 @@ from sqlalchemy.orm import Session
 from app.common.geojson import ALTITUDE_REFERENCE
 from app.errors import (
     ErrorItem,
+    NonFiniteResult,
     PlanningFailed,
     PlanningTimeout,
     UnprocessableError,
@@ -83,6 +85,8 @@ class PathService:
                 result.message,
                 [ErrorItem(id=result.building_id, reason=code, message=result.message)],
             )
+        if not all(map(math.isfinite, (result.length_m, result.energy_wh, result.duration_s))):
+            raise NonFiniteResult("the path's length, energy or duration is not a finite number")
         return {
             "type": "Feature",
             "altitude_reference": ALTITUDE_REFERENCE,

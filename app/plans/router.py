@@ -35,7 +35,7 @@ IDEMPOTENCY_DESCRIPTION = (
     "carries `Idempotent-Replayed: true`), also after a restart; the same key with another body "
     "answers 422 `idempotency_key_reused`; a retry while the first is still planning answers 409 "
     "`idempotency_request_in_progress`. Keys are per tenant and kept PLANNER_IDEMPOTENCY_TTL_S "
-    "(24 h)."
+    "(24 h). An empty, longer or non-ASCII key is 422 `invalid_idempotency_key`."
 )
 
 
@@ -52,10 +52,8 @@ def create_plan(
         str | None,
         Header(
             alias="Idempotency-Key",
-            min_length=1,
-            max_length=257,
-            pattern=r"^[ -~]*[!-~][ -~]*$",
             description=IDEMPOTENCY_DESCRIPTION,
+            json_schema_extra={"minLength": 1, "maxLength": 257, "pattern": r"^[ -~]*[!-~][ -~]*$"},
         ),
     ] = None,
 ) -> JSONResponse:
@@ -69,7 +67,7 @@ def create_plan(
     errors: `unsupported_safety_distance`, `outside_city`, `city_not_found`,
     `vehicle_not_found`."""
     key = normalise_key(idempotency_key) if idempotency_key is not None else None
-    answer = plans.create(body, key or None)
+    answer = plans.create(body, key)
     return JSONResponse(
         answer.document,
         status_code=answer.status,

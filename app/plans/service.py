@@ -8,14 +8,17 @@ import time
 from dataclasses import dataclass
 from typing import Any
 
+from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
 from app.charging_stations.repository import StationRepository
 from app.cities.service import CityService
 from app.errors import (
+    CityNotFound,
     DepotInSafetyZone,
     DuplicateDeliveryId,
     ErrorItem,
+    NonFiniteResult,
     PlanningTimeout,
     PlanNotFound,
     ProblemError,
@@ -152,15 +155,23 @@ class PlanService:
             vehicle_id=context.vehicle_id,
             status=render.status_of(plan, count),
             request_json=request.model_dump_json(),
-            summary_json=json.dumps(render.summary(plan, count)),
-            unserved_json=json.dumps(render.unserved(plan)),
-            route_json=json.dumps(render.route(plan, context.model.projection)),
+            summary_json=_finite_json(render.summary(plan, count)),
+            unserved_json=_finite_json(render.unserved(plan)),
+            route_json=_finite_json(render.route(plan, context.model.projection)),
         )
-        self.plans.add(record)
-        if claim is not None:
-            store, claim_id = claim
-            store.complete(claim_id, record.id)
-        self.session.commit()
+        try:
+            self.plans.add(record)
+            if claim is not None:
+                store, claim_id = claim
+                store.complete(claim_id, record.id)
+            self.session.commit()
+        except IntegrityError as exc:
+            # The city was deleted while its plan was being made (its row is gone, so the
+            # plan's reference to it fails): the plan is not stored, and the answer says why.
+            self.session.rollback()
+            raise CityNotFound(
+                f"city {request.city_id!r} was deleted while the plan was being made"
+            ) from exc
         return _document(record)
 
     def _job(
@@ -226,6 +237,15 @@ def _check_unique_ids(request: PlanRequest) -> None:
         seen.add(delivery.id)
     if duplicates:
         raise DuplicateDeliveryId(errors=duplicates)
+
+
+def _finite_json(value: Any) -> str:
+    """JSON of a computed answer; an infinite or NaN number (which JSON cannot carry, and which
+    would fail every later read) is `non_finite_result`, never stored."""
+    try:
+        return json.dumps(value, allow_nan=False)
+    except ValueError as exc:
+        raise NonFiniteResult("the plan holds an infinite or undefined number") from exc
 
 
 def _document(record: PlanRecord) -> dict[str, Any]:
