@@ -46,9 +46,20 @@ class Metrics:
         )
 
 
+KNOWN_METHODS = frozenset({"GET", "HEAD", "POST", "PUT", "PATCH", "DELETE", "OPTIONS"})
+OTHER_METHOD = "other"
+UNMATCHED_ROUTE = "unmatched"
+
+
+def method_label(method: str) -> str:
+    """The method, if it is one HTTP defines for this API's use; any other is `other`."""
+    return method if method in KNOWN_METHODS else OTHER_METHOD
+
+
 class RequestTimer:
-    """Times each HTTP request and labels it with the route template (`/v1/cities/{city_id}`),
-    not the raw path, so the label set stays bounded. Unrouted paths are labelled `unmatched`."""
+    """Times each HTTP request and labels it with a known method (else `other`) and the route
+    template (`/v1/cities/{city_id}`), never the raw path or method, so no client can add series:
+    unrouted paths are `unmatched`. The label set is bounded by methods x routes x statuses."""
 
     def __init__(self, app: ASGIApp, metrics: Metrics) -> None:
         self.app = app
@@ -71,7 +82,6 @@ class RequestTimer:
             await self.app(scope, receive, send_wrapper)
         finally:
             route = scope.get("route")
-            template = getattr(route, "path", None) or "unmatched"
-            self.metrics.request_duration.labels(scope["method"], template, str(status)).observe(
-                time.perf_counter() - started
-            )
+            template = getattr(route, "path", None) or UNMATCHED_ROUTE
+            labels = (method_label(scope["method"]), template, str(status))
+            self.metrics.request_duration.labels(*labels).observe(time.perf_counter() - started)

@@ -48,7 +48,7 @@ def test_no_secret_is_ever_logged(
     client: TestClient, api_keys: dict[str, dict[str, str]], caplog: pytest.LogCaptureFixture
 ) -> None:
     caplog.set_level(logging.DEBUG)
-    created = client.post("/v1/keys", json={"role": "operator", "tenant": "acme"}).json()
+    created = client.post("/v1/keys", json={"role": "operator", "tenant": "default"}).json()
     secrets = [created["key"], *[key for keys in api_keys.values() for key in keys.values()]]
     client.get("/v1/cities", headers=bearer(created["key"]))
     client.get("/v1/cities", headers=bearer("uavp_wrong-key-that-is-not-stored"))
