@@ -9,6 +9,9 @@ import string
 import pytest
 from fastapi.testclient import TestClient
 
+from app.factory import create_app
+from app.settings import Settings
+
 
 def _series(client: TestClient) -> set[str]:
     text = client.get("/metrics").text
@@ -26,8 +29,14 @@ def _junk(client: TestClient, generator: random.Random, count: int) -> None:
 
 
 @pytest.mark.slow
-def test_junk_requests_do_not_grow_metrics(client: TestClient) -> None:
-    del client.headers["Authorization"]
+def test_junk_requests_do_not_grow_metrics(sqlite_settings: Settings) -> None:
+    """On one database only: requests without a key touch none, and 5,000 of them are the
+    slowest test of the suite."""
+    with TestClient(create_app(sqlite_settings.model_copy())) as client:
+        _assert_bounded(client)
+
+
+def _assert_bounded(client: TestClient) -> None:
     generator = random.Random(10)
     _junk(client, generator, 100)
     _series(client)  # the scrape's own series
