@@ -13,8 +13,10 @@ from app.resources import Resources
 
 def get_session(request: Request) -> Iterator[Session]:
     """One session per request; services commit explicitly, anything uncommitted is rolled
-    back when the session closes."""
-    with request.app.state.resources.sessionmaker() as session:
+    back when the session closes. None while the startup migration is pending (503)."""
+    resources: Resources = request.app.state.resources
+    resources.require_migrated()
+    with resources.sessionmaker() as session:
         yield session
 
 

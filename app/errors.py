@@ -407,7 +407,11 @@ async def _handle_validation(_request: Request, exc: Exception) -> JSONResponse:
     assert isinstance(exc, RequestValidationError)
     if any(error.get("type") == "json_invalid" for error in exc.errors()):
         return problem_response(MalformedJson(_validation_items(exc)[0].message).problem())
-    error = UnprocessableError("See `errors` for each invalid field.", _validation_items(exc))
+    items = _validation_items(exc)
+    if all(item.reason == InvalidCharacters.code for item in items):
+        characters = InvalidCharacters("See `errors` for each field holding them.", items)
+        return problem_response(characters.problem())
+    error = UnprocessableError("See `errors` for each invalid field.", items)
     return problem_response(error.problem())
 
 

@@ -17,7 +17,7 @@ from app.auth.router import router as keys_router
 from app.auth.service import KeyService
 from app.charging_stations.router import router as stations_router
 from app.cities.router import router as cities_router
-from app.db.migrate import upgrade_to_head
+from app.db.startup import StartupMigration
 from app.errors import document_problems, install_handlers
 from app.idempotency.service import purge_expired
 from app.ops.access_log import AccessLog, configure_logging
@@ -63,13 +63,18 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
         resources = build_resources(settings, metrics)
+        migration = resources.migration = StartupMigration(
+            resources.engine, lambda: _startup_housekeeping(resources)
+        )
         if settings.migrate_on_startup:
-            await run_in_threadpool(upgrade_to_head, resources.engine)
-        await run_in_threadpool(_startup_housekeeping, resources)
+            await run_in_threadpool(migration.run)
+        else:
+            await run_in_threadpool(_startup_housekeeping, resources)
         app.state.resources = resources
         try:
             yield
         finally:
+            migration.stop()
             resources.engine.dispose()
 
     app = PlannerAPI(

@@ -12,6 +12,7 @@ from sqlalchemy.orm import Session, sessionmaker
 from app.cities.cache import CityModelCache
 from app.db.engine import build_engine, build_sessionmaker
 from app.db.migrate import head_revision
+from app.db.startup import StartupMigration
 from app.idempotency.service import PurgeClock
 from app.ops.metrics import Metrics
 from app.settings import Settings
@@ -29,6 +30,13 @@ class Resources:
         default_factory=lambda: threading.BoundedSemaphore(1)
     )
     idempotency_purge: PurgeClock = field(default_factory=PurgeClock)
+    migration: StartupMigration | None = None
+    """Set by the app's lifespan; None for the command line (which migrates first)."""
+
+    def require_migrated(self) -> None:
+        """503 `not_ready` while the startup migration is still being retried."""
+        if self.migration is not None:
+            self.migration.require_migrated()
 
 
 def build_resources(settings: Settings, metrics: Metrics) -> Resources:

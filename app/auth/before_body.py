@@ -50,5 +50,6 @@ class AuthenticateBeforeBody:
 
 
 def _authenticate(resources: Resources, header: str | None) -> Principal:
+    resources.require_migrated()
     with resources.sessionmaker() as session:
         return principal_of_header(header, session)

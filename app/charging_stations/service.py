@@ -13,6 +13,7 @@ from app.cities.geojson_import import MAX_ID_LENGTH, feature_list
 from app.cities.repository import CityRepository
 from app.common.geojson import Feature, Geometry
 from app.common.pagination import PageParams, integer_cursor
+from app.common.text import INVALID_CHARACTERS_REASON, has_unsafe_characters
 from app.errors import CityNotFound, ErrorItem, InvalidFeatures, TooManyStations
 
 
@@ -40,6 +41,8 @@ def _station(feature: Any, index: int) -> tuple[str, str | None, float, float]:
     name = properties.get("name")
     if name is not None and (not isinstance(name, str) or len(name) > 200):
         raise _Bad("invalid_name", "name must be a string of at most 200 characters")
+    if has_unsafe_characters(str(raw_id)) or (name is not None and has_unsafe_characters(name)):
+        raise _Bad(INVALID_CHARACTERS_REASON, "control or bidi-override characters in id or name")
     geometry = feature.get("geometry")
     if not isinstance(geometry, dict) or geometry.get("type") != "Point":
         raise _Bad("unsupported_geometry_type", "a charging station is a Point")

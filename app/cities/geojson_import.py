@@ -15,6 +15,7 @@ replaced by the default, and a missing height is never taken as zero.
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -22,6 +23,7 @@ import numpy as np
 import shapely
 from numpy.typing import NDArray
 
+from app.common.text import INVALID_CHARACTERS_REASON, has_unsafe_characters
 from app.errors import ErrorItem, InvalidGeoJson
 
 MAX_ID_LENGTH = 200
@@ -81,21 +83,30 @@ def feature_id(feature: dict[str, Any], index: int, id_property: str | None) -> 
     text = str(raw)
     if not 0 < len(text) <= MAX_ID_LENGTH:
         raise _Bad("invalid_id", f"id must have 1 to {MAX_ID_LENGTH} characters")
+    if has_unsafe_characters(text):
+        raise _Bad(INVALID_CHARACTERS_REASON, "id holds control or bidi-override characters")
     return text
+
+
+MIN_HEIGHT_M = 0.1
+"""The lowest height (and storey count) accepted: below 10 cm a value is a data error (1e-300
+used to pass as a building), and a prism that thin would be invisible to the planner."""
+DECIMAL_TEXT = re.compile(r"[+]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
+"""A height written as text: ASCII digits only. Python's float() also takes "1_000", full-width
+and Arabic-Indic digits, "nan" and "infinity": none of them is a height in a GeoJSON export."""
 
 
 def positive_number(value: Any, what: str) -> float:
     if isinstance(value, bool):
         raise _Bad("invalid_height", f"{what} must be a number, got a boolean")
     if isinstance(value, str):
-        try:
-            value = float(value.strip())
-        except ValueError as exc:
-            raise _Bad("invalid_height", f"{what} {value!r} is not a number") from exc
+        if not DECIMAL_TEXT.fullmatch(value.strip()):
+            raise _Bad("invalid_height", f"{what} {value!r} is not a decimal number")
+        value = float(value)
     if not isinstance(value, (int, float)) or not math.isfinite(value):
         raise _Bad("invalid_height", f"{what} must be a finite number")
-    if value <= 0:
-        raise _Bad("invalid_height", f"{what} must be > 0, got {value}")
+    if value < MIN_HEIGHT_M:
+        raise _Bad("invalid_height", f"{what} must be at least {MIN_HEIGHT_M:g}, got {value}")
     return float(value)
 
 

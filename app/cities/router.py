@@ -9,7 +9,7 @@ from fastapi.concurrency import run_in_threadpool
 
 from app.auth.deps import OperatorPrincipal, ReaderPrincipal
 from app.cities.buildings import BuildingService
-from app.cities.geojson_import import HeightRule
+from app.cities.geojson_import import MIN_HEIGHT_M, HeightRule
 from app.cities.schemas import (
     UPLOAD_BODY_SCHEMA,
     BuildingCollection,
@@ -144,7 +144,7 @@ async def upload_buildings(
     default_height_m: Annotated[
         float | None,
         Query(
-            gt=0,
+            ge=MIN_HEIGHT_M,
             le=1000,
             allow_inf_nan=False,
             description="Height for features with neither; without it such a feature is invalid. "

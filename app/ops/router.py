@@ -9,7 +9,7 @@ from sqlalchemy.exc import SQLAlchemyError
 
 from app.auth.deps import authenticate
 from app.db.migrate import current_revision
-from app.deps import ResourcesDep, SessionDep
+from app.deps import ResourcesDep
 from app.errors import DATABASE_RETRY_AFTER_S, NotReady, problem_responses
 
 router = APIRouter(tags=["ops"])
@@ -54,8 +54,11 @@ def readyz(resources: ResourcesDep) -> Readiness:
         **problem_responses(401),
     },
 )
-def metrics(request: Request, resources: ResourcesDep, session: SessionDep) -> Response:
-    """Prometheus metrics. Open unless PLANNER_METRICS_REQUIRE_KEY=true, then any key."""
+def metrics(request: Request, resources: ResourcesDep) -> Response:
+    """Prometheus metrics. Open unless PLANNER_METRICS_REQUIRE_KEY=true, then any key (the
+    database is touched only then, so metrics answer while it is down)."""
     if resources.settings.metrics_require_key:
-        authenticate(request, session)
+        resources.require_migrated()
+        with resources.sessionmaker() as session:
+            authenticate(request, session)
     return Response(generate_latest(resources.metrics.registry), media_type=CONTENT_TYPE_LATEST)

@@ -94,7 +94,8 @@ class Server:
         self.url = f"http://127.0.0.1:{self.port}"
         self.process: subprocess.Popen[bytes] | None = None
 
-    def start(self, timeout_s: float = 60) -> None:
+    def start(self, timeout_s: float = 60, ready_path: str = "/readyz") -> None:
+        """Start and wait until `ready_path` answers 200 (`/healthz`: the process serves)."""
         self.process = subprocess.Popen(
             [
                 sys.executable,
@@ -115,7 +116,7 @@ class Server:
         deadline = time.monotonic() + timeout_s
         while True:
             try:
-                if httpx.get(f"{self.url}/readyz", timeout=1).status_code == 200:
+                if httpx.get(f"{self.url}{ready_path}", timeout=1).status_code == 200:
                     return
             except httpx.TransportError:
                 pass
