@@ -31,6 +31,8 @@ from starlette.types import ASGIApp, Message, Receive, Scope, Send
 from app.errors import InvalidCharacters, PayloadTooLarge, problem_response
 from app.settings import Settings
 
+BODYLESS_METHODS = frozenset({"GET", "HEAD", "OPTIONS", "DELETE"})
+"""Methods whose body no endpoint reads: passed through unread (and not authenticated early)."""
 UPLOAD_PATH = re.compile(r"^/v1/cities/[^/]+/(buildings|charging-stations)/?$")
 UPLOAD_SPOOL_MEMORY_BYTES = 1024 * 1024
 """An upload up to this size stays in memory; a larger one is spooled to a temporary file."""
@@ -57,9 +59,11 @@ class NulScanner:
     def feed(self, chunk: bytes) -> bool:
         """True when the body so far holds a NUL."""
         data = self._tail + chunk
-        if b"\x00" in chunk or JSON_NUL.search(data):
+        # The substring tests are fast scans; the regular expressions (which try every offset)
+        # run only where there is something to judge.
+        if b"\x00" in chunk or (b"\\u0000" in data and JSON_NUL.search(data)):
             return True
-        if UNPAIRED_SURROGATE_HINT.search(data):
+        if b"\\u" in data and UNPAIRED_SURROGATE_HINT.search(data):
             self.surrogate_escape_seen = True
         window = max(0, len(data) - (_ESCAPE_LENGTH - 1))
         before = data[:window]
@@ -97,7 +101,7 @@ class BodyLimit:
         if "\x00" in scope["path"] or b"%00" in scope.get("query_string", b""):
             await _refuse_nul(scope, receive, send)
             return
-        if scope["method"] in ("GET", "HEAD", "OPTIONS", "DELETE"):
+        if scope["method"] in BODYLESS_METHODS:
             await self.app(scope, receive, send)
             return
         upload = self.is_upload(scope)
