@@ -102,7 +102,7 @@ def seed_demo_command(
             f"{'created' if created else 'already present'}"
         )
         if print_key:
-            key = KeyService(session).create(
+            key = KeyService(session).create_platform(
                 KeyCreate(role="admin", tenant=DEFAULT_TENANT_ID, name="seed-demo")
             )
             print(f"API key (admin, tenant {DEFAULT_TENANT_ID!r}): {key.key}")
@@ -114,11 +114,12 @@ def keys_create(
     tenant: Annotated[str, typer.Option(help="tenant name")],
     name: Annotated[str | None, typer.Option(help="a label for people")] = None,
 ) -> None:
-    """Create a key and print it once (a thin wrapper of the key service)."""
+    """Create a key and print it once (a thin wrapper of the key service); an admin key made
+    here is a platform key, which manages the keys of every tenant."""
     if role not in ROLES:
         raise typer.BadParameter(f"one of {', '.join(ROLES)}", param_hint="--role")
     with _session() as (session, _):
-        key = KeyService(session).create(KeyCreate(role=role, tenant=tenant, name=name))
+        key = KeyService(session).create_platform(KeyCreate(role=role, tenant=tenant, name=name))
         print(key.key)
         print(f"key {key.id} ({key.role}, tenant {key.tenant!r}); shown only now", file=sys.stderr)
 

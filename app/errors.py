@@ -128,6 +128,11 @@ class Problem(BaseModel):
         default=None,
         description="`exceeds_battery`: the vehicle's battery less the reserve (Wh).",
     )
+    request_id: str | None = Field(
+        default=None,
+        description="On a 500 `internal_error`: the request's id (also in X-Request-ID and in "
+        "the service's log); quote it when reporting the fault.",
+    )
 
 
 class ProblemError(Exception):
@@ -618,6 +623,19 @@ class IdempotencyKeyReused(UnprocessableError):
     remedy = "Use a new key for a new request; resend the same body to get the first answer again."
 
 
+class InvalidIdempotencyKey(UnprocessableError):
+    code = "invalid_idempotency_key"
+    title = "Idempotency-Key must be 1-255 printable ASCII characters"
+
+
+class NonFiniteResult(UnprocessableError):
+    """A computed number (energy, length, duration) came out infinite or NaN: the documented
+    ranges make this impossible, so reaching it means inputs the ranges missed."""
+
+    code = "non_finite_result"
+    title = "The answer would hold a number out of range"
+
+
 class IdempotencyInProgress(ProblemError):
     status = 409
     code = "idempotency_request_in_progress"
@@ -760,7 +778,11 @@ async def _handle_validation(_request: Request, exc: Exception) -> JSONResponse:
     assert isinstance(exc, RequestValidationError)
     if any(error.get("type") == "json_invalid" for error in exc.errors()):
         return problem_response(MalformedJson(_validation_items(exc)[0].message).problem())
-    error = UnprocessableError("See `errors` for each invalid field.", _validation_items(exc))
+    items = _validation_items(exc)
+    if all(item.reason == InvalidCharacters.code for item in items):
+        characters = InvalidCharacters("See `errors` for each field holding them.", items)
+        return problem_response(characters.problem())
+    error = UnprocessableError("See `errors` for each invalid field.", items)
     return problem_response(error.problem())
 
 
@@ -796,9 +818,16 @@ async def _handle_sqlalchemy(request: Request, exc: Exception) -> JSONResponse:
     return await _handle_unexpected(request, exc)
 
 
-async def _handle_unexpected(_request: Request, exc: Exception) -> JSONResponse:
-    logger.exception("unhandled error", exc_info=exc)
-    return problem_response(ProblemError().problem())
+async def _handle_unexpected(request: Request, exc: Exception) -> JSONResponse:
+    """A bug (an `UnsafePathError` from the planner's own verifier among them): never hidden
+    behind a 4xx, answered 500 `internal_error` with the request id, and logged with it. This
+    handler answers outside the access-log middleware, so it sets X-Request-ID itself."""
+    request_id = request.scope.get("state", {}).get("request_id")
+    logger.error("unhandled error (request %s): %s", request_id, type(exc).__name__, exc_info=exc)
+    problem = ProblemError().problem()
+    problem.request_id = request_id
+    headers = {"X-Request-ID": request_id} if request_id else None
+    return problem_response(problem, headers)
 
 
 def install_handlers(app: FastAPI) -> None:

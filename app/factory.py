@@ -13,12 +13,13 @@ from fastapi.concurrency import run_in_threadpool
 from sqlalchemy.exc import SQLAlchemyError
 from starlette.middleware.gzip import GZipMiddleware
 
+from app.auth.before_body import AuthenticateBeforeBody
 from app.auth.router import router as keys_router
 from app.auth.service import KeyService
 from app.charging_stations.router import router as stations_router
 from app.cities.router import router as cities_router
 from app.common.openapi import restore_examples
-from app.db.migrate import upgrade_to_head
+from app.db.startup import StartupMigration
 from app.errors import document_problems, install_handlers
 from app.idempotency.service import purge_expired
 from app.missions.router import router as missions_router
@@ -46,8 +47,10 @@ and landing are part of each leg. Every FeatureCollection returned carries
 **Authentication**: every endpoint but `/healthz`, `/readyz` (and `/metrics` unless
 PLANNER_METRICS_REQUIRE_KEY) needs `Authorization: Bearer <key>`; 401 with `WWW-Authenticate`
 when the key is missing (`unauthenticated`) or bad (`invalid_token`), 403 `forbidden` when its
-role may not call the endpoint. Roles: `admin` (keys of every tenant, plus operator and
-dispatcher rights in its tenant), `operator` (cities, buildings, stations, vehicles),
+role may not call the endpoint. Roles: `admin` (keys of its own tenant, plus operator and
+dispatcher rights in it; the platform admin, PLANNER_ADMIN_API_KEY or `python -m app keys
+create --role admin`, manages every tenant's keys), `operator` (cities, buildings, stations,
+vehicles),
 `dispatcher` (paths and plans; reads cities and vehicles). Every resource belongs to the tenant
 of the key that created it; another tenant's resource answers 404 like a missing one.
 
@@ -79,13 +82,18 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
         resources = build_resources(settings, metrics)
+        migration = resources.migration = StartupMigration(
+            resources.engine, lambda: _startup_housekeeping(resources)
+        )
         if settings.migrate_on_startup:
-            await run_in_threadpool(upgrade_to_head, resources.engine)
-        await run_in_threadpool(_startup_housekeeping, resources)
+            await run_in_threadpool(migration.run)
+        else:
+            await run_in_threadpool(_startup_housekeeping, resources)
         app.state.resources = resources
         try:
             yield
         finally:
+            migration.stop()
             resources.engine.dispose()
 
     app = PlannerAPI(
@@ -96,11 +104,14 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     )
     install_handlers(app)
     configure_logging()
-    app.add_middleware(RequestTimer, metrics=metrics)
+    # Outermost last: the access log and the timer see every answer; the key of a request
+    # with a body is checked before BodyLimit reads a byte of it.
     app.add_middleware(BodyLimit, settings=settings)
-    # Outside the body limit (whose refusals it may compress), inside the access log (which
-    # logs the status and stamps X-Request-ID on compressed answers too). Streams: a chunked
-    # body is compressed chunk by chunk.
+    app.add_middleware(AuthenticateBeforeBody)
+    app.add_middleware(RequestTimer, metrics=metrics)
+    # Outside the body limit and the key check (whose refusals it may compress), inside the
+    # access log (which logs the status and stamps X-Request-ID on compressed answers too).
+    # Streams: a chunked body is compressed chunk by chunk.
     app.add_middleware(GZipMiddleware, minimum_size=GZIP_MINIMUM_BYTES, compresslevel=GZIP_LEVEL)
     app.add_middleware(AccessLog, enabled=settings.log_requests)
     app.add_middleware(RequestArrival)

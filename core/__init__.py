@@ -35,6 +35,10 @@ from core.mission.items import (
 )
 from core.mission.thinning import ThinningError, ThinningOptions
 from core.model import (
+    MAX_ALTITUDE_M,
+    PLANNING_BOUNDS,
+    VEHICLE_BOUNDS,
+    Bounds,
     Building,
     ClearanceReport,
     Configuration,
@@ -44,6 +48,7 @@ from core.model import (
     FloatArray,
     LegFailure,
     LegResult,
+    OutOfRangeError,
     PlanningParams,
     PlanningTimeoutError,
     Strategy,
@@ -70,9 +75,13 @@ from core.verify import PrismSet, verify_path, violations
 
 __all__ = [
     "DEFAULT_METHOD",
+    "MAX_ALTITUDE_M",
     "METHODS",
+    "PLANNING_BOUNDS",
+    "VEHICLE_BOUNDS",
     "WINCH_RATE_MPS",
     "AirspaceChecker",
+    "Bounds",
     "Building",
     "ChargingStation",
     "ClearanceReport",
@@ -99,6 +108,7 @@ __all__ = [
     "MissionStop",
     "MissionStopKind",
     "ObstacleIndex",
+    "OutOfRangeError",
     "PlanningParams",
     "PlanningTimeoutError",
     "PrismSet",

@@ -14,6 +14,7 @@ KEY_CREATED: dict[str, Any] = {
     "name": "dispatch system",
     "created_at": "2026-12-15T02:30:23.759049Z",
     "revoked_at": None,
+    "platform": False,
     "key": "uavp_EXAMPLE-this-is-not-a-real-key-000000000",
 }
 
@@ -25,4 +26,5 @@ KEY_OUT: dict[str, Any] = {
     "name": "dispatch system",
     "created_at": "2026-12-15T02:30:23.759049Z",
     "revoked_at": None,
+    "platform": False,
 }

@@ -1,10 +1,11 @@
-"""Key management endpoints (admin keys only)."""
+"""Key management endpoints (admin keys only: platform admins for every tenant, tenant admins
+for their own)."""
 
 from __future__ import annotations
 
 from typing import Annotated
 
-from fastapi import APIRouter, Depends, Path, Query, Response, status
+from fastapi import APIRouter, Path, Query, Response, status
 
 from app.auth.deps import AdminPrincipal
 from app.auth.schemas import TENANT_PATTERN, KeyCreate, KeyCreated, KeyOut, KeyPage
@@ -17,11 +18,6 @@ from app.errors import problem_responses
 router = APIRouter(prefix="/v1/keys", tags=["keys"])
 
 
-def key_service(session: SessionDep, _: AdminPrincipal) -> KeyService:
-    return KeyService(session)
-
-
-Keys = Annotated[KeyService, Depends(key_service)]
 KeyId = Annotated[str, Path(max_length=64)]
 
 
@@ -33,32 +29,39 @@ KeyId = Annotated[str, Path(max_length=64)]
         **created(
             "The new key, with its secret (only here); `Location` is its URL.", "/v1/keys/{key_id}"
         ),
-        **problem_responses(400, 422),
+        **problem_responses(400, 403, 422),
     },
 )
-def create_key(body: KeyCreate, keys: Keys, response: Response) -> KeyCreated:
-    """Create a key for a tenant (created on first use). The key is in this answer only."""
-    key = keys.create(body)
+def create_key(
+    body: KeyCreate, session: SessionDep, admin: AdminPrincipal, response: Response
+) -> KeyCreated:
+    """Create a key (the tenant is created on first use); a tenant admin only for its own
+    tenant (else 403 `forbidden`). The key is in this answer only."""
+    key = KeyService(session).create(body, admin)
     response.headers["Location"] = f"{router.prefix}/{key.id}"
     return key
 
 
 @router.get("", operation_id="listKeys", responses=problem_responses(422))
 def list_keys(
-    keys: Keys,
+    session: SessionDep,
+    admin: AdminPrincipal,
     page: Paging,
     tenant: Annotated[
         str | None, Query(pattern=TENANT_PATTERN, description="Only this tenant's keys.")
     ] = None,
 ) -> KeyPage:
-    """Keys of every tenant (or one), revoked ones included; never a secret or a hash."""
-    return keys.page(tenant, page)
+    """Keys, revoked ones included; never a secret or a hash, and no part of a platform key. A
+    platform admin sees every tenant's (or `tenant`'s), a tenant admin its own tenant's only
+    (another `tenant` is 403 `forbidden`)."""
+    return KeyService(session).page(tenant, page, admin)
 
 
 @router.get("/{key_id}", operation_id="getKey", responses=problem_responses(404))
-def get_key(key_id: KeyId, keys: Keys) -> KeyOut:
-    """One key, revoked or not; never its secret or hash."""
-    return keys.get(key_id)
+def get_key(key_id: KeyId, session: SessionDep, admin: AdminPrincipal) -> KeyOut:
+    """One key, revoked or not; never its secret or hash. A tenant admin reads its own
+    tenant's keys only (any other is 404 `key_not_found`, as a missing one)."""
+    return KeyService(session).get(key_id, admin)
 
 
 @router.delete(
@@ -67,6 +70,7 @@ def get_key(key_id: KeyId, keys: Keys) -> KeyOut:
     status_code=status.HTTP_204_NO_CONTENT,
     responses=problem_responses(404),
 )
-def revoke_key(key_id: KeyId, keys: Keys) -> None:
-    """Revoke a key: from the next request on it answers 401 `invalid_token`."""
-    keys.revoke(key_id)
+def revoke_key(key_id: KeyId, session: SessionDep, admin: AdminPrincipal) -> None:
+    """Revoke a key: from the next request on it answers 401 `invalid_token`. A tenant admin
+    revokes its own tenant's keys only: any other is 404 `key_not_found`."""
+    KeyService(session).revoke(key_id, admin)

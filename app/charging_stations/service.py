@@ -13,8 +13,9 @@ from app.charging_stations.schemas import StationCollection, StationUploadResult
 from app.cities.geojson_import import MAX_ID_LENGTH, feature_list
 from app.cities.repository import CityRepository
 from app.common.geojson import Feature, Geometry
-from app.common.pagination import PageParams
-from app.errors import CityNotFound, ErrorItem, InvalidCursor, InvalidFeatures, TooManyStations
+from app.common.pagination import PageParams, integer_cursor
+from app.common.text import INVALID_CHARACTERS_REASON, has_unsafe_characters
+from app.errors import CityNotFound, ErrorItem, InvalidFeatures, TooManyStations
 from app.resources import Resources
 
 
@@ -42,6 +43,8 @@ def _station(feature: Any, index: int) -> tuple[str, str | None, float, float]:
     name = properties.get("name")
     if name is not None and (not isinstance(name, str) or len(name) > 200):
         raise _Bad("invalid_name", "name must be a string of at most 200 characters")
+    if has_unsafe_characters(str(raw_id)) or (name is not None and has_unsafe_characters(name)):
+        raise _Bad(INVALID_CHARACTERS_REASON, "control or bidi-override characters in id or name")
     geometry = feature.get("geometry")
     if not isinstance(geometry, dict) or geometry.get("type") != "Point":
         raise _Bad("unsupported_geometry_type", "a charging station is a Point")
@@ -77,7 +80,12 @@ class StationService:
             raise CityNotFound(f"no city with id {city_id!r}")
 
     def replace(self, city_id: str, document: Any) -> StationUploadResult:
+        """Validate, then replace the set with the city row locked (as building uploads do):
+        concurrent replacements then run one after the other, each deleting what the one
+        before it wrote, so the city holds exactly one upload's stations, never a merge of
+        several (over the limit) and never a duplicate-id failure."""
         self._require_city(city_id)
+        self.session.rollback()  # end the read: the lock below must be the first statement
         features = feature_list(document)
         if len(features) > self.max_stations:
             raise TooManyStations(
@@ -101,15 +109,18 @@ class StationService:
         if errors:
             raise InvalidFeatures(f"{len(errors)} invalid feature(s); nothing was stored", errors)
         check_station_upload(self.session, self.resources, self.tenant_id, city_id, points)
+        # The check reads the city's buildings and coverage; end that read so that the lock
+        # is the first statement of the writing transaction. Plans re-check every station.
+        self.session.rollback()
+        if self.cities.lock(city_id, self.tenant_id) is None:
+            raise CityNotFound(f"no city with id {city_id!r}")
         self.stations.replace(city_id, rows)
         self.session.commit()
         return StationUploadResult(city_id=city_id, station_count=len(rows))
 
     def page(self, city_id: str, page: PageParams) -> StationCollection:
         self._require_city(city_id)
-        if page.cursor is not None and not (page.cursor.isascii() and page.cursor.isdigit()):
-            raise InvalidCursor()
-        after = int(page.cursor) if page.cursor is not None else 0
+        after = integer_cursor(page.cursor) if page.cursor is not None else 0
         records = self.stations.page(city_id, after, page.limit + 1)
         features = [
             Feature(

@@ -11,7 +11,7 @@ from app.auth.deps import OperatorPrincipal, ReaderPrincipal
 from app.cities.buildings import BuildingService
 from app.cities.coverage import CoverageService
 from app.cities.examples import BUILDINGS_UPLOAD
-from app.cities.geojson_import import HeightRule
+from app.cities.geojson_import import MIN_HEIGHT_M, HeightRule
 from app.cities.schemas import (
     COVERAGE_BODY_SCHEMA,
     UPLOAD_BODY_SCHEMA,
@@ -25,11 +25,12 @@ from app.cities.schemas import (
 )
 from app.cities.service import CityService
 from app.common.etag import parse_if_match, version_etag
-from app.common.json_body import decode_json
+from app.common.json_body import decode_json, decode_upload
 from app.common.pagination import Paging
 from app.common.responses import GeoJSONResponse, created
 from app.deps import ResourcesDep, SessionDep
 from app.errors import problem_responses
+from app.ops.body_limit import upload_file
 
 router = APIRouter(prefix="/v1/cities", tags=["cities"])
 
@@ -179,7 +180,7 @@ async def upload_buildings(
     default_height_m: Annotated[
         float | None,
         Query(
-            gt=0,
+            ge=MIN_HEIGHT_M,
             le=1000,
             allow_inf_nan=False,
             description="Height for features with neither; without it such a feature is invalid. "
@@ -219,7 +220,7 @@ async def upload_buildings(
     PLANNER_MAX_UPLOAD_BYTES (64 MiB; 413 `payload_too_large`), PLANNER_MAX_BUILDINGS_PER_CITY
     features (50,000; 422 `too_many_buildings`), PLANNER_MAX_VERTICES_PER_BUILDING positions per
     feature (5,000; 422 `too_many_vertices`)."""
-    body = await request.body()
+    upload = upload_file(request)
     settings = resources.settings
     rule = HeightRule(
         height_property,
@@ -232,7 +233,7 @@ async def upload_buildings(
     result = await run_in_threadpool(
         lambda: buildings.upload(
             city_id,
-            decode_json(body),
+            decode_upload(upload),
             rule,
             id_property,
             on_invalid == "skip",

@@ -19,6 +19,7 @@ from app.cities.examples import (
 )
 from app.common.geojson import ALTITUDE_REFERENCE, Feature, Geometry, GroundPosition
 from app.common.pagination import PageMeta
+from app.common.text import SafeName
 from app.errors import ErrorItem
 
 CENTER_DESCRIPTION = (
@@ -33,7 +34,7 @@ class CityCreate(BaseModel):
         extra="forbid", allow_inf_nan=False, json_schema_extra={"examples": [CITY_CREATE]}
     )
 
-    name: str = Field(min_length=1, max_length=200)
+    name: SafeName = Field(min_length=1, max_length=200)
     center: GroundPosition | None = Field(default=None, description=CENTER_DESCRIPTION)
 
 

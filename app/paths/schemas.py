@@ -7,9 +7,10 @@ from typing import Annotated, Any, Literal, Self
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from app.common.geojson import ALTITUDE_REFERENCE, BBOX_DESCRIPTION, LineString, Position
+from app.common.ranges import bounded
 from app.paths.examples import PATH_FEATURE, PATH_REQUEST
 from app.vehicles.schemas import VehicleProfile
-from core import DecisionAction, PlanningParams
+from core import PLANNING_BOUNDS, VEHICLE_BOUNDS, DecisionAction, PlanningParams
 
 _P = PlanningParams()
 
@@ -19,23 +20,20 @@ class LegOptions(BaseModel):
 
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
-    cruise_altitude_m: float = Field(
-        default=_P.cruise_altitude_m,
-        gt=0,
-        le=10_000,
-        description="Preferred cruise height (m AGL).",
+    cruise_altitude_m: float = bounded(
+        PLANNING_BOUNDS["cruise_altitude_m"],
+        _P.cruise_altitude_m,
+        "Preferred cruise height (m AGL).",
     )
-    max_altitude_m: float = Field(
-        default=_P.max_altitude_m,
-        gt=0,
-        le=10_000,
-        description="Ceiling (m AGL); at least cruise_altitude_m.",
+    max_altitude_m: float = bounded(
+        PLANNING_BOUNDS["max_altitude_m"],
+        _P.max_altitude_m,
+        "Ceiling (m AGL); at least cruise_altitude_m.",
     )
-    safety_distance_m: float = Field(
-        default=_P.safety_distance_m,
-        gt=0,
-        le=100,
-        description="Clearance kept from every building (m).",
+    safety_distance_m: float = bounded(
+        PLANNING_BOUNDS["safety_distance_m"],
+        _P.safety_distance_m,
+        "Clearance kept from every building (m); one of PLANNER_SAFETY_DISTANCES_M.",
     )
     time_budget_s: float | None = Field(
         default=None,
@@ -80,7 +78,10 @@ class PathRequest(VehicleChoice):
     start: Position
     goal: Position
     payload_kg: float = Field(
-        default=0.0, ge=0, le=1000, description="Payload on board (kg), taken to 1 g."
+        default=0.0,
+        ge=0,
+        le=VEHICLE_BOUNDS["max_payload_kg"].maximum,
+        description="Payload on board (kg), taken to 1 g; at most the vehicle's max_payload_kg.",
     )
     options: PathOptions = PathOptions()
 

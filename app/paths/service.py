@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 import time
 from typing import Any
 
@@ -14,6 +15,7 @@ from app.common.geojson import ALTITUDE_REFERENCE, bbox_of
 from app.errors import (
     ErrorItem,
     ExceedsBattery,
+    NonFiniteResult,
     OutsideCoverage,
     PlanningFailed,
     PlanningTimeout,
@@ -103,6 +105,8 @@ class PathService:
                 result.message,
                 [ErrorItem(id=result.building_id, reason=code, message=result.message)],
             )
+        if not all(map(math.isfinite, (result.length_m, result.energy_wh, result.duration_s))):
+            raise NonFiniteResult("the path's length, energy or duration is not a finite number")
         leaving = leg_exit_item(context.coverage, result.samples, model.projection, "path")
         if leaving is not None:
             raise OutsideCoverage(

@@ -38,7 +38,7 @@ IDEMPOTENCY_DESCRIPTION = (
     "carries `Idempotent-Replayed: true`), also after a restart; the same key with another body "
     "answers 422 `idempotency_key_reused`; a retry while the first is still planning answers 409 "
     "`idempotency_request_in_progress`. Keys are per tenant and kept PLANNER_IDEMPOTENCY_TTL_S "
-    "(24 h)."
+    "(24 h). An empty, longer or non-ASCII key is 422 `invalid_idempotency_key`."
 )
 
 
@@ -59,10 +59,8 @@ def create_plan(
         str | None,
         Header(
             alias="Idempotency-Key",
-            min_length=1,
-            max_length=257,
-            pattern=r"^[ -~]*[!-~][ -~]*$",
             description=IDEMPOTENCY_DESCRIPTION,
+            json_schema_extra={"minLength": 1, "maxLength": 257, "pattern": r"^[ -~]*[!-~][ -~]*$"},
         ),
     ] = None,
 ) -> JSONResponse:
@@ -82,7 +80,7 @@ def create_plan(
     building's safety zone at this safety distance, or outside the coverage) are left out and
     listed in `excluded_stations`."""
     key = normalise_key(idempotency_key) if idempotency_key is not None else None
-    answer = plans.create(body, key or None)
+    answer = plans.create(body, key)
     headers = {"Idempotent-Replayed": "true"} if answer.replayed else {}
     if not answer.is_problem:
         headers["Location"] = f"{router.prefix}/{answer.document['id']}"

@@ -14,9 +14,10 @@ from app.common.geojson import (
     LineString,
     Point,
 )
+from app.common.text import SafeName
 from app.paths.schemas import PathOptions, VehicleChoice
 from app.plans.examples import PLAN_OUT, PLAN_REQUEST, ROUTE
-from core import DEFAULT_METHOD, METHODS
+from core import DEFAULT_METHOD, METHODS, VEHICLE_BOUNDS
 
 PlanStatus = Literal["complete", "partial", "infeasible"]
 StopKind = Literal["depot", "customer", "charging_station"]
@@ -28,9 +29,13 @@ UnservedReason = Literal["payload_too_heavy", "unreachable", "in_safety_zone", "
 class Delivery(BaseModel):
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
-    id: str = Field(min_length=1, max_length=200)
+    id: SafeName = Field(min_length=1, max_length=200)
     location: GroundPosition
-    payload_kg: float = Field(ge=0, le=1000, description="Parcel mass (kg), taken to 1 g.")
+    payload_kg: float = Field(
+        ge=0,
+        le=VEHICLE_BOUNDS["max_payload_kg"].maximum,
+        description="Parcel mass (kg), taken to 1 g.",
+    )
 
 
 class PlanOptions(PathOptions):
@@ -40,7 +45,10 @@ class PlanOptions(PathOptions):
         json_schema_extra={"enum": list(METHODS)},
     )
     reserve_wh: float = Field(
-        default=0.0, ge=0, le=1_000_000, description="Battery energy kept back on every trip (Wh)."
+        default=0.0,
+        ge=0,
+        le=VEHICLE_BOUNDS["battery_wh"].maximum,
+        description="Battery energy kept back on every trip (Wh).",
     )
     seed: int = Field(default=0, ge=0, le=2**31 - 1, description="Seed of every random choice.")
     use_charging_stations: bool = Field(default=True, description="Plan with the city's stations.")

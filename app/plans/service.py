@@ -8,15 +8,18 @@ import time
 from dataclasses import dataclass
 from typing import Any
 
+from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
 from app.charging_stations.checks import StationPoint, station_problems
 from app.charging_stations.repository import StationRepository
 from app.cities.service import CityService
 from app.errors import (
+    CityNotFound,
     DepotInSafetyZone,
     DuplicateDeliveryId,
     ErrorItem,
+    NonFiniteResult,
     OutsideCoverage,
     PlanningTimeout,
     PlanNotFound,
@@ -148,18 +151,26 @@ class PlanService:
             vehicle_id=context.vehicle_id,
             status=rendered.status,
             request_json=request.model_dump_json(),
-            summary_json=json.dumps(rendered.summary),
-            unserved_json=json.dumps(rendered.unserved),
-            route_json=json.dumps(rendered.route),
+            summary_json=_finite_json(rendered.summary),
+            unserved_json=_finite_json(rendered.unserved),
+            route_json=_finite_json(rendered.route),
             excluded_stations_json=json.dumps(
                 [{"id": e.id, "reason": e.reason, "message": e.message} for e in excluded]
             ),
         )
-        self.plans.add(record)
-        if claim is not None:
-            store, claim_id = claim
-            store.complete(claim_id, record.id)
-        self.session.commit()
+        try:
+            self.plans.add(record)
+            if claim is not None:
+                store, claim_id = claim
+                store.complete(claim_id, record.id)
+            self.session.commit()
+        except IntegrityError as exc:
+            # The city was deleted while its plan was being made (its row is gone, so the
+            # plan's reference to it fails): the plan is not stored, and the answer says why.
+            self.session.rollback()
+            raise CityNotFound(
+                f"city {request.city_id!r} was deleted while the plan was being made"
+            ) from exc
         return _document(record, rendered)
 
     def _plan(
@@ -286,6 +297,15 @@ def _check_unique_ids(request: PlanRequest) -> None:
         seen.add(delivery.id)
     if duplicates:
         raise DuplicateDeliveryId(errors=duplicates)
+
+
+def _finite_json(value: Any) -> str:
+    """JSON of a computed answer; an infinite or NaN number (which JSON cannot carry, and which
+    would fail every later read) is `non_finite_result`, never stored."""
+    try:
+        return json.dumps(value, allow_nan=False)
+    except ValueError as exc:
+        raise NonFiniteResult("the plan holds an infinite or undefined number") from exc
 
 
 def _check_legs_covered(plan: DeliveryPlan, context: PlanningContext) -> None:

@@ -8,6 +8,7 @@ from __future__ import annotations
 import os
 from collections.abc import Callable, Iterator
 from contextlib import ExitStack
+from pathlib import Path
 from typing import Any
 
 import pytest
@@ -92,7 +93,8 @@ TENANTS = ("default", "other")
 def _client(settings: Settings) -> Iterator[TestClient]:
     """A client of a fresh app whose requests carry the admin key of the tenant `default`
     (admin keys hold every role, so tests of other features need not care about roles).
-    Keys of every role in the tenants `default` and `other` are in `app.state.test_keys`."""
+    Keys of every role in the tenants `default` and `other`, and a platform admin key, are in
+    `app.state.test_keys`."""
     app = create_app(settings)
     with TestClient(app, raise_server_exceptions=False) as test_client:
         app.state.test_keys = _make_keys(app)
@@ -102,12 +104,18 @@ def _client(settings: Settings) -> Iterator[TestClient]:
 
 
 def _make_keys(app: Any) -> dict[str, dict[str, str]]:
-    keys: dict[str, dict[str, str]] = {}
+    """Tenant keys of every role (the admins are tenant admins) and, as `keys["platform"]
+    ["admin"]`, a platform admin of the tenant `default` (as PLANNER_ADMIN_API_KEY makes)."""
     with app.state.resources.sessionmaker() as session:
         service = KeyService(session)
+        platform = service.create_platform(KeyCreate(role="admin", tenant="default"))
+        principal = service.authenticate(platform.key)
+        assert principal is not None and principal.platform
+        keys = {"platform": {"admin": platform.key}}
         for tenant in TENANTS:
             keys[tenant] = {
-                role: service.create(KeyCreate(role=role, tenant=tenant)).key for role in ROLES
+                role: service.create(KeyCreate(role=role, tenant=tenant), principal).key
+                for role in ROLES
             }
     return keys
 
@@ -117,6 +125,34 @@ def api_keys(client: TestClient) -> dict[str, dict[str, str]]:
     """`api_keys[tenant][role]`: keys of the `client` fixture's app."""
     keys: dict[str, dict[str, str]] = client.app.state.test_keys  # type: ignore[attr-defined]
     return keys
+
+
+@pytest.fixture(params=BACKENDS)
+def server_environment(
+    request: pytest.FixtureRequest, tmp_path: Path, worker_id: str
+) -> Iterator[dict[str, str]]:
+    """PLANNER_* variables of a real uvicorn (`tests.app.faults.Server`) on a SQLite file or
+    in a PostgreSQL schema of its own, with the admin key `SERVER_ADMIN_KEY`."""
+    base = {"PLANNER_ADMIN_API_KEY": SERVER_ADMIN_KEY, "PLANNER_LOG_REQUESTS": "false"}
+    if request.param == "sqlite":
+        yield {**base, "PLANNER_DATABASE_URL": f"sqlite:///{tmp_path / 'server.db'}"}
+        return
+    if not POSTGRES_URL:
+        pytest.skip("PLANNER_TEST_POSTGRES_URL is not set")
+    schema = f"server_{worker_id}_{os.getpid()}"
+    admin = build_engine(Settings(database_url=POSTGRES_URL))
+    with admin.begin() as connection:
+        connection.execute(text(f'DROP SCHEMA IF EXISTS "{schema}" CASCADE'))
+        connection.execute(text(f'CREATE SCHEMA "{schema}"'))
+    try:
+        yield {**base, "PLANNER_DATABASE_URL": POSTGRES_URL, "PLANNER_DATABASE_SCHEMA": schema}
+    finally:
+        with admin.begin() as connection:
+            connection.execute(text(f'DROP SCHEMA IF EXISTS "{schema}" CASCADE'))
+        admin.dispose()
+
+
+SERVER_ADMIN_KEY = "server-test-admin-key-0123456789"
 
 
 def bearer(key: str) -> dict[str, str]:
