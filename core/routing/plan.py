@@ -345,7 +345,13 @@ class _Planner:
             _SEQUENCING_SHARE * self.remaining_s(),
             _SEQUENCING_BASE_S + _SEQUENCING_PER_CUSTOMER_S * self.num_customers,
         )
-        first = solve(self.problem(), self.options.method, budget, self.options.seed)
+        try:
+            first = solve(self.problem(), self.options.method, budget, self.options.seed)
+        except PlanningTimeoutError:
+            # The sequencing share is a target, not the plan's limit: on a starved CPU the
+            # solver can miss it, and the paper's savings method still orders the job at once
+            # (its own deadline check then stands for the whole plan's).
+            first = solve(self.problem(), "savings", self.remaining_s(), self.options.seed)
         for item in first.unserved:
             self._drop(item.node, item.reason, item.message)
         orders = [seg for route in first.routes for seg in _segments(route, self.num_customers)]

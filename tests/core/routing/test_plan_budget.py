@@ -106,3 +106,28 @@ def test_a_leg_out_of_time_is_a_timeout_not_a_wall() -> None:
             RoutingOptions(time_budget_s=5.0),
             leg_planner=planner,
         )
+
+
+def test_a_sequencing_solver_that_misses_its_share_does_not_fail_the_plan(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """The sequencing share (0.3 s + 20 ms per customer) is a target: on a starved CPU the
+    solver missed it and a one-customer plan with a 10 s budget answered `planning_timeout`.
+    The paper's savings method orders the job then, within what the plan has left."""
+    import core.routing.plan as plan_module
+
+    real_solve = plan_module.solve
+    methods: list[str] = []
+
+    def starved(problem: object, method: str, budget_s: float, seed: int) -> object:
+        methods.append(method)
+        if method != "savings":
+            raise PlanningTimeoutError(f"no feasible routes within the budget of {budget_s:g} s")
+        return real_solve(problem, method, budget_s, seed)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(plan_module, "solve", starved)
+    job = DeliveryJob(0.0, 0.0, (Customer("only", 300.0, 0.0, 1.0),), ())
+    options = RoutingOptions(time_budget_s=PLAN_BUDGET_S)
+    plan = plan_deliveries(job, None, VEHICLE, PlanningParams(), options, FakeLegPlanner())  # type: ignore[arg-type]
+    assert methods == ["hybrid", "savings"]
+    assert [stop.id for stop in plan.trips[0].stops] == ["depot", "only", "depot"]
