@@ -319,6 +319,43 @@ class MissionNotVerifiable(UnprocessableError):
     title = "No waypoint mission with these options passes the verifier"
 
 
+# Asynchronous plan jobs and callbacks (app/jobs/).
+
+
+class JobNotFound(NotFoundError):
+    code = "job_not_found"
+    title = "Job not found"
+
+
+class JobAlreadyFinished(ProblemError):
+    status = 409
+    code = "job_already_finished"
+    title = "The job has already succeeded or failed; it cannot be cancelled"
+
+
+QUEUE_RETRY_AFTER_S = 5
+
+
+class QueueUnavailable(ProblemError):
+    status = 503
+    code = "queue_unavailable"
+    title = "The job queue cannot be reached; nothing was stored, retry later"
+
+    def __init__(self, detail: str | None = None) -> None:
+        super().__init__(detail, headers={"Retry-After": str(QUEUE_RETRY_AFTER_S)})
+
+
+class CallbackUrlNotAllowed(UnprocessableError):
+    code = "callback_url_not_allowed"
+    title = "callback_url is not an address the service may call"
+
+
+class JobAttemptsExhausted(ProblemError):
+    status = 500
+    code = "job_attempts_exhausted"
+    title = "The job was started too many times without finishing (workers lost or busy)"
+
+
 def problem_response(problem: Problem, headers: dict[str, str] | None = None) -> JSONResponse:
     return JSONResponse(
         problem.model_dump(exclude_none=True),

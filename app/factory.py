@@ -19,6 +19,8 @@ from app.cities.router import router as cities_router
 from app.db.migrate import upgrade_to_head
 from app.errors import document_problems, install_handlers
 from app.idempotency.service import purge_expired
+from app.jobs.router import router as jobs_router
+from app.jobs.runtime import start_jobs
 from app.missions.router import router as missions_router
 from app.ops.access_log import AccessLog, configure_logging
 from app.ops.body_limit import BodyLimit
@@ -66,9 +68,11 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             await run_in_threadpool(upgrade_to_head, resources.engine)
         await run_in_threadpool(_startup_housekeeping, resources)
         app.state.resources = resources
+        app.state.jobs = start_jobs(resources)
         try:
             yield
         finally:
+            app.state.jobs.close()
             resources.engine.dispose()
 
     app = PlannerAPI(
@@ -92,6 +96,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         plans_router,
         missions_router,
         views_router,
+        jobs_router,
     ):
         app.include_router(router)
     return app

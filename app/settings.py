@@ -6,6 +6,7 @@ one place and the OpenAPI descriptions can quote them.
 
 from __future__ import annotations
 
+import ipaddress
 import os
 from pathlib import Path
 
@@ -137,12 +138,92 @@ class Settings(BaseSettings):
     default_page_size: int = Field(default=100, gt=0)
     max_page_size: int = Field(default=1000, gt=0)
 
+    # Asynchronous plan jobs and their callbacks (app/jobs/).
+    broker_url: str | None = Field(
+        default=None,
+        description="Celery broker (redis://host:6379/N): plan jobs go to `celery -A app.worker "
+        "worker` processes. Unset: they run in an in-process pool of PLANNER_JOB_WORKERS threads.",
+    )
+    async_min_deliveries: int = Field(
+        default=100,
+        gt=0,
+        description="POST /v1/plans with at least this many deliveries is always answered 202 "
+        "with a job, whatever Prefer says.",
+    )
+    job_workers: int = Field(
+        default=1,
+        gt=0,
+        le=64,
+        description="Threads of the in-process job pool (only without PLANNER_BROKER_URL).",
+    )
+    job_lease_s: float = Field(
+        default=30.0,
+        ge=1,
+        le=3600,
+        description="A running job's worker renews its claim every third of this; a job not "
+        "renewed for this long is taken over by another worker.",
+    )
+    job_max_attempts: int = Field(
+        default=5,
+        gt=0,
+        le=100,
+        description="Claims of one job (worker losses and transient 503s included) before it "
+        "fails with job_attempts_exhausted.",
+    )
+    job_redispatch_s: float = Field(
+        default=60.0,
+        gt=0,
+        description="A queued job nobody claimed for this long is published again (then after "
+        "twice as long, and so on): the broker's message may have been lost.",
+    )
+    job_sweep_interval_s: float = Field(
+        default=5.0,
+        gt=0,
+        le=3600,
+        description="How often each API process looks for lost jobs and due callbacks.",
+    )
+    callback_allowed_networks: list[str] = Field(
+        default=[],
+        description="CIDR networks a callback_url may resolve into beyond public addresses "
+        "(private, loopback and link-local addresses are refused otherwise), e.g. "
+        '["10.1.0.0/16"].',
+    )
+    callback_allowed_hosts: list[str] = Field(
+        default=[],
+        description="Host names whose callback_url is allowed whatever they resolve to.",
+    )
+    callback_timeout_s: float = Field(
+        default=10.0, gt=0, le=120, description="Timeout of one callback delivery."
+    )
+    callback_max_attempts: int = Field(
+        default=8, gt=0, le=50, description="Deliveries of one callback before it is given up."
+    )
+    callback_backoff_s: float = Field(
+        default=2.0,
+        gt=0,
+        le=3600,
+        description="Wait before the second delivery; doubled for each one after (at most 1 h).",
+    )
+    callback_secret_grace_s: float = Field(
+        default=86_400.0,
+        ge=0,
+        description="After a rotation, callbacks are signed with the previous secret too for "
+        "this long, so receivers can switch without losing one.",
+    )
+
     @field_validator("admin_api_key")
     @classmethod
     def _long_enough(cls, key: SecretStr | None) -> SecretStr | None:
         if key is not None and len(key.get_secret_value()) < 24:
             raise ValueError("PLANNER_ADMIN_API_KEY must be at least 24 characters")
         return key
+
+    @field_validator("callback_allowed_networks")
+    @classmethod
+    def _networks(cls, values: list[str]) -> list[str]:
+        for value in values:
+            ipaddress.ip_network(value, strict=False)
+        return values
 
     @field_validator("safety_distances_m")
     @classmethod

@@ -5,6 +5,7 @@ from app.charging_stations.models import ChargingStationRecord
 from app.cities.models import BuildingRecord, BuildingVersion, City
 from app.db.base import Base
 from app.idempotency.models import IdempotencyRecord
+from app.jobs.models import CallbackSecret, PlanJob
 from app.plans.models import PlanRecord
 from app.vehicles.models import VehicleRecord
 
@@ -13,9 +14,11 @@ __all__ = [
     "Base",
     "BuildingRecord",
     "BuildingVersion",
+    "CallbackSecret",
     "ChargingStationRecord",
     "City",
     "IdempotencyRecord",
+    "PlanJob",
     "PlanRecord",
     "Tenant",
     "VehicleRecord",

@@ -29,5 +29,7 @@ class IdempotencyRecord(CreatedAtMixin, Base):
     response_status: Mapped[int | None] = mapped_column(Integer)
     response_json: Mapped[str | None] = mapped_column(Text)
     plan_id: Mapped[str | None] = mapped_column(String(ID_LENGTH))
+    # An asynchronous request's answer is its job (202), see app/jobs/.
+    job_id: Mapped[str | None] = mapped_column(String(ID_LENGTH))
     locked_at: Mapped[datetime] = mapped_column(UTCDateTime())
     expires_at: Mapped[datetime] = mapped_column(UTCDateTime())

@@ -53,11 +53,12 @@ def normalise_key(raw: str) -> str:
 
 @dataclass(frozen=True)
 class Stored:
-    """A finished answer to replay: a plan (201) or a problem (4xx)."""
+    """A finished answer to replay: a plan (201), a problem (4xx) or an asynchronous job (202)."""
 
     status: int
     plan_id: str | None
     problem: dict[str, Any] | None
+    job_id: str | None = None
 
 
 class IdempotencyStore:
@@ -111,6 +112,7 @@ class IdempotencyStore:
             status=existing.response_status or 201,
             plan_id=existing.plan_id,
             problem=json.loads(existing.response_json) if existing.response_json else None,
+            job_id=existing.job_id,
         )
         self.session.rollback()
         return stored
@@ -131,6 +133,7 @@ class IdempotencyStore:
                 response_status=None,
                 response_json=None,
                 plan_id=None,
+                job_id=None,
                 locked_at=now,
                 expires_at=(now + timedelta(seconds=self.ttl_s))
                 if expired
@@ -151,6 +154,14 @@ class IdempotencyStore:
             update(IdempotencyRecord)
             .where(IdempotencyRecord.id == record_id)
             .values(state="done", response_status=201, plan_id=plan_id)
+        )
+
+    def complete_job(self, record_id: int, job_id: str) -> None:
+        """Mark the claim answered by an asynchronous job (202), in the job's transaction."""
+        self.session.execute(
+            update(IdempotencyRecord)
+            .where(IdempotencyRecord.id == record_id)
+            .values(state="done", response_status=202, job_id=job_id)
         )
 
     def fail(self, record_id: int, error: ProblemError) -> None:

@@ -26,3 +26,5 @@ class PlanRecord(CreatedAtMixin, Base):
     summary_json: Mapped[str] = mapped_column(Text)
     unserved_json: Mapped[str] = mapped_column(Text)
     route_json: Mapped[str] = mapped_column(Text)
+    # The asynchronous job that made it (app/jobs/): unique, so a job stores one plan at most.
+    job_id: Mapped[str | None] = mapped_column(String(ID_LENGTH), unique=True)

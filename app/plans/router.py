@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Annotated
+from typing import Annotated, Any
 
 from fastapi import APIRouter, Depends, Header, Path, status
 from fastapi.responses import JSONResponse
@@ -12,6 +12,12 @@ from app.common.responses import GeoJSONResponse
 from app.deps import ResourcesDep, SessionDep
 from app.errors import PROBLEM_MEDIA_TYPE, problem_responses
 from app.idempotency.service import normalise_key
+from app.jobs.callback_docs import job_callbacks
+from app.jobs.documents import job_url
+from app.jobs.prefer import RESPOND_ASYNC, prefers_async
+from app.jobs.router import job_service
+from app.jobs.schemas import JobOut
+from app.jobs.service import JobService
 from app.plans.schemas import PlanOut, PlanRequest, RouteCollection
 from app.plans.service import PlanService
 
@@ -28,6 +34,28 @@ def plan_service(
 
 Plans = Annotated[PlanService, Depends(plan_service)]
 
+# Asynchronous plans (app/jobs/): POST answers a job through JobService.
+Jobs = Annotated[JobService, Depends(job_service)]
+
+PREFER_DESCRIPTION = (
+    "RFC 7240. `respond-async`: answer 202 with a job at once instead of planning during the "
+    "request (then `Preference-Applied: respond-async`). Other preferences are ignored."
+)
+
+ASYNC_RESPONSES: dict[int | str, dict[str, Any]] = {
+    202: {
+        "description": "Accepted as a job: poll `Location` (`/v1/jobs/{id}`).",
+        "model": JobOut,
+        "headers": {
+            "Location": {"description": "/v1/jobs/{id}", "schema": {"type": "string"}},
+            "Preference-Applied": {
+                "description": "`respond-async` when the request asked for it",
+                "schema": {"type": "string"},
+            },
+        },
+    }
+}
+
 IDEMPOTENCY_DESCRIPTION = (
     "draft-ietf-httpapi-idempotency-key-header: a client-chosen unique string (1-255 printable "
     'ASCII characters; sent as a structured-field string `"..."` or bare). A retry with the '
@@ -43,11 +71,12 @@ IDEMPOTENCY_DESCRIPTION = (
     "",
     status_code=status.HTTP_201_CREATED,
     response_model=PlanOut,
-    responses=problem_responses(400, 404, 409, 422, 503),
+    responses={**problem_responses(400, 404, 409, 422, 503), **ASYNC_RESPONSES},
+    callbacks=job_callbacks.routes,
 )
 def create_plan(
     body: PlanRequest,
-    plans: Plans,
+    jobs: Jobs,
     idempotency_key: Annotated[
         str | None,
         Header(
@@ -58,6 +87,7 @@ def create_plan(
             description=IDEMPOTENCY_DESCRIPTION,
         ),
     ] = None,
+    prefer: Annotated[str | None, Header(max_length=1000, description=PREFER_DESCRIPTION)] = None,
 ) -> JSONResponse:
     """Plan a delivery job from `depot` ([lon, lat], on the ground) in the city's current
     building version, within PLANNER_PLANNING_TIME_BUDGET_S (10 s; `planning_timeout` when it
@@ -67,14 +97,28 @@ def create_plan(
     served (payload too heavy, inside a building's safety zone, unreachable) are listed in
     `unserved` with a reason; a depot inside a safety zone is `depot_in_safety_zone`. Other
     errors: `unsupported_safety_distance`, `outside_city`, `city_not_found`,
-    `vehicle_not_found`."""
+    `vehicle_not_found`.
+
+    **Asynchronous**: with `Prefer: respond-async`, with a `callback_url`, or with at least
+    PLANNER_ASYNC_MIN_DELIVERIES deliveries (100), the request is checked (the same 4xx as
+    above) and answered 202 with the job and `Location: /v1/jobs/{id}`; a worker plans it (its
+    budget starts then) and `GET /v1/jobs/{id}` tells how it went. 503 `queue_unavailable`
+    with Retry-After when the job queue cannot be reached (nothing is stored)."""
     key = normalise_key(idempotency_key) if idempotency_key is not None else None
-    answer = plans.create(body, key or None)
+    asked_async = prefers_async(prefer)
+    answer = jobs.answer_plan(body, key or None, asked_async)
+    headers = {}
+    if answer.replayed:
+        headers["Idempotent-Replayed"] = "true"
+    if answer.status == status.HTTP_202_ACCEPTED:
+        headers["Location"] = job_url(str(answer.document["id"]))
+        if asked_async:
+            headers["Preference-Applied"] = RESPOND_ASYNC
     return JSONResponse(
         answer.document,
         status_code=answer.status,
         media_type=PROBLEM_MEDIA_TYPE if answer.is_problem else None,
-        headers={"Idempotent-Replayed": "true"} if answer.replayed else None,
+        headers=headers or None,
     )
 
 

@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 from datetime import datetime
-from typing import Literal
+from typing import Annotated, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator
+from pydantic import BaseModel, ConfigDict, Field, HttpUrl, UrlConstraints, field_validator
 
 from app.common.geojson import ALTITUDE_REFERENCE, Feature, GroundPosition
 from app.paths.schemas import LegOptions, VehicleChoice
@@ -48,6 +48,15 @@ class PlanRequest(VehicleChoice):
         min_length=1, description="At most PLANNER_MAX_DELIVERIES_PER_PLAN (200 by default)."
     )
     options: PlanOptions = PlanOptions()
+    callback_url: Annotated[HttpUrl, UrlConstraints(max_length=2048)] | None = Field(
+        default=None,
+        # Left out of dumps when unset: fingerprints and stored requests stay as they were.
+        exclude_if=lambda url: url is None,
+        description="Makes the request asynchronous (202 and a job, see /v1/jobs): the job's "
+        "final state is POSTed here once, signed with the tenant's callback secret (see the "
+        "`planJobFinished` callback). Only public addresses unless the operator allows others "
+        "(PLANNER_CALLBACK_ALLOWED_NETWORKS / _HOSTS); 422 `callback_url_not_allowed`.",
+    )
 
 
 class PlanSummary(BaseModel):

@@ -52,6 +52,8 @@ class PlanAnswer:
     document: dict[str, Any]
     is_problem: bool = False
     replayed: bool = False
+    job_id: str | None = None
+    """A replayed key whose first request became an asynchronous job (202): app/jobs/ answers."""
 
 
 class PlanService:
@@ -64,17 +66,11 @@ class PlanService:
     def create(self, request: PlanRequest, idempotency_key: str | None = None) -> PlanAnswer:
         if idempotency_key is None:
             return PlanAnswer(201, self._counted(request, None))
-        settings = self.resources.settings
-        if self.resources.idempotency_purge.due():
-            purge_expired(self.session)
-        store = IdempotencyStore(
-            self.session,
-            self.tenant_id,
-            settings.idempotency_ttl_s,
-            stale_after_s=2 * settings.planning_time_budget_s + settings.index_wait_s + 60,
-        )
+        store = self.idempotency_store()
         claim = store.claim(idempotency_key, fingerprint(request))
         if isinstance(claim, Stored):
+            if claim.job_id is not None:
+                return PlanAnswer(claim.status, {}, replayed=True, job_id=claim.job_id)
             if claim.problem is not None:
                 return PlanAnswer(claim.status, claim.problem, is_problem=True, replayed=True)
             assert claim.plan_id is not None
@@ -87,6 +83,19 @@ class PlanService:
         except BaseException:
             store.release(claim)
             raise
+
+    def idempotency_store(self) -> IdempotencyStore:
+        """The tenant's keys (purged of expired ones at most hourly); a claim is abandoned
+        once older than any request can run."""
+        settings = self.resources.settings
+        if self.resources.idempotency_purge.due():
+            purge_expired(self.session)
+        return IdempotencyStore(
+            self.session,
+            self.tenant_id,
+            settings.idempotency_ttl_s,
+            stale_after_s=2 * settings.planning_time_budget_s + settings.index_wait_s + 60,
+        )
 
     def _counted(self, request: PlanRequest, claim: tuple[IdempotencyStore, int] | None) -> Any:
         metrics = self.resources.metrics
@@ -101,6 +110,16 @@ class PlanService:
     def _create(
         self, request: PlanRequest, claim: tuple[IdempotencyStore, int] | None
     ) -> dict[str, Any]:
+        record = self.compute(request)
+        self.plans.add(record)
+        if claim is not None:
+            store, claim_id = claim
+            store.complete(claim_id, record.id)
+        self.session.commit()
+        return _document(record)
+
+    def validate(self, request: PlanRequest) -> None:
+        """The checks that need no planning: what an asynchronous job is refused for at once."""
         settings = self.resources.settings
         check_safety_distance(request.options.safety_distance_m, settings)
         if len(request.deliveries) > settings.max_deliveries_per_plan:
@@ -110,6 +129,13 @@ class PlanService:
             )
         _check_unique_ids(request)
         CityService(self.session, self.resources, self.tenant_id).require(request.city_id)
+
+    def compute(self, request: PlanRequest) -> PlanRecord:
+        """The one plan computation, of the synchronous answer and of a job's worker alike:
+        validate, load the city version, plan within the budget, render. The record is not
+        added to the session: the caller stores it with its own bookkeeping."""
+        settings = self.resources.settings
+        self.validate(request)
         stations = (
             StationRepository(self.session).all(request.city_id)
             if request.options.use_charging_stations
@@ -156,12 +182,7 @@ class PlanService:
             unserved_json=json.dumps(render.unserved(plan)),
             route_json=json.dumps(render.route(plan, context.model.projection)),
         )
-        self.plans.add(record)
-        if claim is not None:
-            store, claim_id = claim
-            store.complete(claim_id, record.id)
-        self.session.commit()
-        return _document(record)
+        return record
 
     def _job(
         self,
