@@ -26,6 +26,7 @@ class LostJob:
     status: JobStatus
     dispatches: int
     dispatched_at: datetime
+    lease_expires_at: datetime | None
 
 
 def _count(result: Any) -> int:
@@ -161,7 +162,13 @@ class JobRepository:
         spaces repeats further), or running with an expired lease."""
         now = utcnow()
         rows = self.session.execute(
-            select(PlanJob.id, PlanJob.status, PlanJob.dispatches, PlanJob.dispatched_at)
+            select(
+                PlanJob.id,
+                PlanJob.status,
+                PlanJob.dispatches,
+                PlanJob.dispatched_at,
+                PlanJob.lease_expires_at,
+            )
             .where(
                 or_(
                     and_(
@@ -175,7 +182,7 @@ class JobRepository:
             .limit(SWEEP_BATCH)
         ).all()
         self.session.rollback()
-        return [LostJob(row[0], JobStatus(row[1]), int(row[2]), row[3]) for row in rows]
+        return [LostJob(row[0], JobStatus(row[1]), int(row[2]), row[3], row[4]) for row in rows]
 
     def queued(self) -> list[str]:
         rows = self.session.scalars(

@@ -14,7 +14,8 @@ from app.db.base import utcnow
 from app.errors import ProblemError
 from app.jobs.callbacks import deliver_callback
 from app.jobs.dispatch import Dispatcher
-from app.jobs.repository import JobRepository
+from app.jobs.repository import JobRepository, LostJob
+from app.jobs.schemas import JobStatus
 from app.resources import Resources
 
 logger = logging.getLogger(__name__)
@@ -30,11 +31,20 @@ def due_again(dispatches: int, dispatched_at: datetime, redispatch_s: float) -> 
     return utcnow() >= dispatched_at + timedelta(seconds=redispatch_s * 2**doublings)
 
 
+def _worker_lost_since_dispatch(lost: LostJob) -> bool:
+    """A running job whose lease ran out after it was last published: its worker is gone,
+    publish it at once (then spaced like a queued one, should that message be lost too)."""
+    expired = lost.lease_expires_at
+    return lost.status == JobStatus.RUNNING and expired is not None and expired > lost.dispatched_at
+
+
 class Sweeper:
     def __init__(self, resources: Resources, dispatcher: Dispatcher, recover_queued: bool):
         self.resources = resources
         self.dispatcher = dispatcher
         self.recover_queued = recover_queued
+        self.recovered = threading.Event()
+        """Set once the start-up recovery (embedded pool) has dispatched what was queued."""
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._loop, name="job-sweeper", daemon=True)
 
@@ -48,6 +58,7 @@ class Sweeper:
     def _loop(self) -> None:
         if self.recover_queued:
             self._guarded(self.dispatch_queued)
+        self.recovered.set()
         while not self._stop.wait(self.resources.settings.job_sweep_interval_s):
             self._guarded(self.sweep)
 
@@ -69,7 +80,9 @@ class Sweeper:
         with self.resources.sessionmaker() as session:
             jobs = JobRepository(session)
             for lost in jobs.lost(settings.job_redispatch_s):
-                if not due_again(lost.dispatches, lost.dispatched_at, settings.job_redispatch_s):
+                if not _worker_lost_since_dispatch(lost) and not due_again(
+                    lost.dispatches, lost.dispatched_at, settings.job_redispatch_s
+                ):
                     continue
                 if not jobs.mark_dispatched(lost.id, lost.dispatched_at):
                     continue  # another process is on it
