@@ -11,6 +11,7 @@ from typing import Any
 
 from celery.signals import worker_process_init, worker_process_shutdown
 
+import app.db.models  # noqa: F401  (every table, so the ORM can resolve foreign keys)
 from app.jobs.dispatch import CeleryDispatcher
 from app.jobs.queue import RUN_JOB_TASK, build_celery
 from app.jobs.runner import run_job

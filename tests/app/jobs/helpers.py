@@ -45,3 +45,24 @@ def wait_until(predicate: Any, timeout_s: float = 60, what: str = "condition") -
     while not predicate():
         assert time.monotonic() < deadline, f"timed out waiting for {what}"
         time.sleep(0.05)
+
+
+class HeldDispatcher:
+    """Swapped in for the pool: records dispatches and runs nothing, so a test decides."""
+
+    def __init__(self) -> None:
+        self.dispatched: list[str] = []
+
+    def dispatch(self, job_id: str, delay_s: float = 0.0) -> None:
+        self.dispatched.append(job_id)
+
+    def close(self) -> None:
+        pass
+
+
+def hold(client: Any) -> HeldDispatcher:
+    held = HeldDispatcher()
+    runtime = client.app.state.jobs  # type: ignore[attr-defined]
+    assert runtime.sweeper.recovered.wait(60)
+    runtime.dispatcher = runtime.sweeper.dispatcher = held
+    return held

@@ -22,30 +22,10 @@ from app.jobs.runner import run_job
 from app.plans.models import PlanRecord
 from tests.app.conftest import bearer
 from tests.app.helpers import assert_problem, lonlat
-from tests.app.jobs.helpers import plan_body, wait_for_job
+from tests.app.jobs.helpers import HeldDispatcher, plan_body, wait_for_job
+from tests.app.jobs.helpers import hold as _hold
 
 ASYNC = {"Prefer": "respond-async"}
-
-
-class HeldDispatcher:
-    """Swapped in for the pool: records dispatches and runs nothing, so a test decides."""
-
-    def __init__(self) -> None:
-        self.dispatched: list[str] = []
-
-    def dispatch(self, job_id: str, delay_s: float = 0.0) -> None:
-        self.dispatched.append(job_id)
-
-    def close(self) -> None:
-        pass
-
-
-def _hold(client: TestClient) -> HeldDispatcher:
-    held = HeldDispatcher()
-    runtime = client.app.state.jobs  # type: ignore[attr-defined]
-    assert runtime.sweeper.recovered.wait(60)
-    runtime.dispatcher = runtime.sweeper.dispatcher = held
-    return held
 
 
 def _resources(client: TestClient) -> Any:
@@ -253,7 +233,8 @@ def test_a_lost_job_is_taken_over_and_stored_once(
         session.commit()
     client.app.state.jobs.sweeper.sweep()  # type: ignore[attr-defined]
     assert held.dispatched == [job["id"], job["id"]]
-    assert run_job(resources, held, job["id"]) == "succeeded"
+    outcome = run_job(resources, held, job["id"])
+    assert outcome == "succeeded", client.get(f"/v1/jobs/{job['id']}").json()
     assert run_job(resources, held, job["id"]) is None  # the dead worker's redelivery
     done = client.get(f"/v1/jobs/{job['id']}").json()
     assert done["status"] == "succeeded" and done["attempts"] == 2

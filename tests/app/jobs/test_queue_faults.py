@@ -1,0 +1,224 @@
+"""Celery on a real Redis and PostgreSQL, real processes: a worker SIGKILLed mid-job (the job
+completes once, one plan, one callback), the broker down (503 queue_unavailable, nothing
+stored; back up, the queued jobs drain), and two API processes with two workers serving one
+stream of jobs with none lost or duplicated."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from typing import Any
+
+import httpx
+import pytest
+from sqlalchemy import func, select, text
+
+from app.db.engine import build_engine
+from app.jobs.models import PlanJob
+from app.plans.models import PlanRecord
+from app.settings import Settings
+from tests.app.faults import Server
+from tests.app.jobs.cluster import (
+    HEADERS,
+    RedisServer,
+    Worker,
+    environment,
+    job_body,
+    postgres_schema,
+    street_city,
+    wait_job,
+)
+from tests.app.jobs.helpers import wait_until
+from tests.app.jobs.receiver import CallbackReceiver
+
+pytestmark = [pytest.mark.postgres, pytest.mark.slow]
+
+
+@pytest.fixture
+def database() -> Iterator[dict[str, str]]:
+    with postgres_schema() as variables:
+        yield variables
+
+
+@pytest.fixture
+def redis() -> Iterator[RedisServer]:
+    server = RedisServer()
+    server.start()
+    try:
+        yield server
+    finally:
+        server.kill()
+
+
+class Cluster:
+    """Processes started by a test, stopped at its end whatever happened."""
+
+    def __init__(self, variables: dict[str, str]) -> None:
+        self.variables = variables
+        self.workers: list[Worker] = []
+        self.servers: list[Server] = []
+
+    def worker(self) -> Worker:
+        worker = Worker(self.variables, f"w{len(self.workers)}")
+        worker.start()
+        self.workers.append(worker)
+        return worker
+
+    def api(self) -> Server:
+        server = Server(self.variables)
+        server.start()
+        self.servers.append(server)
+        return server
+
+    def logs(self) -> str:
+        return "\n".join(f"--- {w.name}\n{w.log_tail()}" for w in self.workers)
+
+    def stop(self) -> None:
+        for worker in self.workers:
+            worker.stop()
+        for server in self.servers:
+            server.stop()
+
+
+@pytest.fixture
+def cluster(database: dict[str, str], redis: RedisServer) -> Iterator[Cluster]:
+    running = Cluster(environment(database, redis.url))
+    try:
+        yield running
+    finally:
+        running.stop()
+
+
+def _count(database: dict[str, str], statement: Any) -> int:
+    engine = build_engine(
+        Settings(
+            database_url=database["PLANNER_DATABASE_URL"],
+            database_schema=database["PLANNER_DATABASE_SCHEMA"],
+        )
+    )
+    try:
+        with engine.connect() as connection:
+            return int(connection.execute(statement).scalar() or 0)
+    finally:
+        engine.dispose()
+
+
+def _plans_for(database: dict[str, str], job_id: str) -> int:
+    return _count(
+        database, select(func.count()).select_from(PlanRecord).where(PlanRecord.job_id == job_id)
+    )
+
+
+def test_a_worker_killed_mid_job_is_replaced_and_the_job_completes_once(
+    cluster: Cluster, database: dict[str, str]
+) -> None:
+    api = cluster.api()
+    doomed = cluster.worker()
+    with (
+        httpx.Client(base_url=api.url, headers=HEADERS, timeout=60) as http,
+        CallbackReceiver() as receiver,
+    ):
+        city = street_city(http)
+        body = {**job_body(city, deliveries=80, seed=1), "callback_url": receiver.url}
+        accepted = http.post("/v1/plans", json=body)
+        assert accepted.status_code == 202, accepted.text
+        job_id = accepted.json()["id"]
+        running = wait_job(http, job_id, ("running", "succeeded", "failed"))
+        assert running["status"] == "running", running
+        doomed.kill()
+        assert http.get(f"/v1/jobs/{job_id}").json()["status"] == "running"
+        cluster.worker()
+        done = wait_job(http, job_id, ("succeeded", "failed"))
+        assert done["status"] == "succeeded", done["problem"]
+        assert done["attempts"] == 2
+        wait_until(lambda: len(receiver.for_job(job_id)) >= 1, what="the callback")
+        plan = http.get(done["plan_url"])
+        assert plan.status_code == 200
+        wait_until(
+            lambda: http.get(f"/v1/jobs/{job_id}").json()["callback"]["state"] == "delivered",
+            what="delivered",
+        )
+    assert _plans_for(database, job_id) == 1
+    assert len(receiver.for_job(job_id)) == 1
+
+
+def test_broker_down_refuses_submissions_and_queued_jobs_drain_when_back(
+    cluster: Cluster, database: dict[str, str], redis: RedisServer
+) -> None:
+    api = cluster.api()
+    with httpx.Client(base_url=api.url, headers=HEADERS, timeout=60) as http:
+        city = street_city(http)
+        queued = [
+            http.post(
+                "/v1/plans", json=job_body(city, 3, seed), headers={"Prefer": "respond-async"}
+            )
+            for seed in range(4)
+        ]
+        assert [r.status_code for r in queued] == [202] * 4
+        redis.kill()  # no worker yet: the four messages die with the broker
+        refused = http.post(
+            "/v1/plans",
+            json=job_body(city, 3, 99),
+            headers={"Prefer": "respond-async", "Idempotency-Key": "during-outage"},
+        )
+        assert refused.status_code == 503, refused.text
+        assert refused.json()["code"] == "queue_unavailable"
+        assert int(refused.headers["Retry-After"]) > 0
+        assert _count(database, select(func.count()).select_from(PlanJob)) == 4
+        assert _count(database, text("SELECT count(*) FROM idempotency_keys")) == 0
+        assert http.get("/readyz").status_code == 200
+        redis.start()
+        cluster.worker()
+        for response in queued:
+            done = wait_job(http, response.json()["id"], ("succeeded", "failed"))
+            assert done["status"] == "succeeded", done["problem"]
+        retried = http.post(
+            "/v1/plans",
+            json=job_body(city, 3, 99),
+            headers={"Prefer": "respond-async", "Idempotency-Key": "during-outage"},
+        )
+        assert retried.status_code == 202 and "Idempotent-Replayed" not in retried.headers
+        assert wait_job(http, retried.json()["id"], ("succeeded", "failed"))["status"] == (
+            "succeeded"
+        )
+    assert _count(database, select(func.count()).select_from(PlanRecord)) == 5
+
+
+def test_two_apis_and_two_workers_lose_and_duplicate_nothing(
+    cluster: Cluster, database: dict[str, str]
+) -> None:
+    apis = [cluster.api(), cluster.api()]
+    cluster.worker()
+    cluster.worker()
+    clients = [httpx.Client(base_url=api.url, headers=HEADERS, timeout=60) for api in apis]
+    try:
+        with CallbackReceiver() as receiver:
+            city = street_city(clients[0])
+            job_ids = []
+            for number in range(24):
+                http = clients[number % 2]
+                body = {**job_body(city, 3, number), "callback_url": receiver.url}
+                response = http.post(
+                    "/v1/plans", json=body, headers={"Idempotency-Key": f"stream-{number}"}
+                )
+                assert response.status_code == 202, response.text
+                if number % 6 == 0:  # a client retry through the other process
+                    retry = clients[(number + 1) % 2].post(
+                        "/v1/plans", json=body, headers={"Idempotency-Key": f"stream-{number}"}
+                    )
+                    assert retry.json()["id"] == response.json()["id"]
+                job_ids.append(response.json()["id"])
+            for number, job_id in enumerate(job_ids):
+                done = wait_job(clients[(number + 1) % 2], job_id, ("succeeded", "failed"))
+                assert (done["status"], done["attempts"]) == ("succeeded", 1), cluster.logs()
+            wait_until(
+                lambda: all(len(receiver.for_job(job_id)) == 1 for job_id in job_ids),
+                what="every callback",
+            )
+            assert len(receiver.received) == len(job_ids)
+    finally:
+        for http in clients:
+            http.close()
+    assert len(set(job_ids)) == 24
+    assert _count(database, select(func.count()).select_from(PlanJob)) == 24
+    assert _count(database, select(func.count()).select_from(PlanRecord)) == 24
+    assert _count(database, select(func.count(func.distinct(PlanRecord.job_id)))) == 24
