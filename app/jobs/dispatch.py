@@ -21,6 +21,8 @@ from app.resources import Resources
 
 logger = logging.getLogger(__name__)
 
+CLOSE_WAIT_S = 5.0
+
 
 class Dispatcher(Protocol):
     def dispatch(self, job_id: str, delay_s: float = 0.0) -> None:
@@ -76,5 +78,9 @@ class LocalPool:
                 logger.exception("job %s: the local worker failed", job_id)
 
     def close(self) -> None:
+        """Stop taking jobs; wait a little for the running ones (an unfinished one is taken
+        over after its lease by the next process)."""
         for _ in self._threads:
             self._queue.put(None)
+        for thread in self._threads:
+            thread.join(timeout=CLOSE_WAIT_S)

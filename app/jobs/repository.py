@@ -10,7 +10,7 @@ from dataclasses import dataclass
 from datetime import datetime, timedelta
 from typing import Any
 
-from sqlalchemy import CursorResult, Update, and_, or_, select, update
+from sqlalchemy import CursorResult, Update, and_, delete, or_, select, update
 from sqlalchemy.orm import Session
 
 from app.db.base import utcnow
@@ -205,13 +205,14 @@ class JobRepository:
         return changed == 1
 
     def delete_unclaimed(self, job_id: str) -> bool:
-        """Undo a submission whose message could not be published (if nobody claimed it)."""
-        job = self.session.get(PlanJob, job_id)
-        if job is None or job.status != JobStatus.QUEUED or job.attempts != 0:
-            return False
-        self.session.delete(job)
-        self.session.flush()
-        return True
+        """Undo a submission whose message could not be published, unless a worker has
+        claimed it meanwhile (a sweeper's message): in the caller's transaction."""
+        result = self.session.execute(
+            delete(PlanJob).where(
+                PlanJob.id == job_id, PlanJob.status == JobStatus.QUEUED, PlanJob.attempts == 0
+            )
+        )
+        return _count(result) == 1
 
     # Callbacks
 

@@ -15,8 +15,11 @@ from fastapi.testclient import TestClient
 from sqlalchemy import func, select, update
 
 from app.db.base import utcnow
+from app.errors import QueueUnavailable
+from app.idempotency.models import IdempotencyRecord
 from app.jobs import runner
 from app.jobs.models import PlanJob
+from app.jobs.prefer import prefers_async
 from app.jobs.repository import JobRepository
 from app.jobs.runner import run_job
 from app.plans.models import PlanRecord
@@ -261,3 +264,42 @@ def test_a_restarted_process_runs_what_was_queued(
     restarted = make_client()
     restarted.headers["Authorization"] = client.headers["Authorization"]
     assert wait_for_job(restarted, job["id"])["status"] == "succeeded"
+
+
+@pytest.mark.parametrize(
+    ("header", "expected"),
+    [
+        ("respond-async", True),
+        ("RESPOND-ASYNC", True),
+        ("wait=10, respond-async", True),
+        ("respond-async; foo=bar, wait=5", True),
+        ("handling=lenient", False),
+        ("respond-asynchronously", False),
+        ("", False),
+        (None, False),
+    ],
+)
+def test_prefer_header(header: str | None, expected: bool) -> None:
+    assert prefers_async(header) is expected
+
+
+class BrokerDown(HeldDispatcher):
+    def dispatch(self, job_id: str, delay_s: float = 0.0) -> None:
+        raise QueueUnavailable("the job queue (broker) cannot be reached")
+
+
+def test_an_unpublishable_job_is_not_stored(client: TestClient) -> None:
+    runtime = client.app.state.jobs  # type: ignore[attr-defined]
+    assert runtime.sweeper.recovered.wait(60)
+    runtime.dispatcher = BrokerDown()
+    body = plan_body(client)
+    key = {"Idempotency-Key": "outage-1"}
+    refused = client.post("/v1/plans", json=body, headers={**ASYNC, **key})
+    assert_problem(refused, 503, "queue_unavailable")
+    assert refused.headers["Retry-After"] == "5"
+    with _resources(client).sessionmaker() as session:
+        assert session.scalar(select(func.count()).select_from(PlanJob)) == 0
+        assert session.scalar(select(func.count()).select_from(IdempotencyRecord)) == 0
+    runtime.dispatcher = HeldDispatcher()
+    accepted = client.post("/v1/plans", json=body, headers={**ASYNC, **key})
+    assert accepted.status_code == 202 and "Idempotent-Replayed" not in accepted.headers
