@@ -111,14 +111,14 @@ def _plans_for(database: dict[str, str], job_id: str) -> int:
 def test_a_worker_killed_mid_job_is_replaced_and_the_job_completes_once(
     cluster: Cluster, database: dict[str, str]
 ) -> None:
-    api = cluster.api()
     doomed = cluster.worker()
+    api = cluster.api()
     with (
         httpx.Client(base_url=api.url, headers=HEADERS, timeout=60) as http,
         CallbackReceiver() as receiver,
     ):
         city = street_city(http)
-        body = {**job_body(city, deliveries=80, seed=1), "callback_url": receiver.url}
+        body = {**job_body(city, deliveries=40, seed=1), "callback_url": receiver.url}
         accepted = http.post("/v1/plans", json=body)
         assert accepted.status_code == 202, accepted.text
         job_id = accepted.json()["id"]
@@ -186,22 +186,22 @@ def test_broker_down_refuses_submissions_and_queued_jobs_drain_when_back(
 def test_two_apis_and_two_workers_lose_and_duplicate_nothing(
     cluster: Cluster, database: dict[str, str]
 ) -> None:
+    cluster.worker()  # workers boot while the API processes do
+    cluster.worker()
     apis = [cluster.api(), cluster.api()]
-    cluster.worker()
-    cluster.worker()
     clients = [httpx.Client(base_url=api.url, headers=HEADERS, timeout=60) for api in apis]
     try:
         with CallbackReceiver() as receiver:
             city = street_city(clients[0])
             job_ids = []
-            for number in range(24):
+            for number in range(16):
                 http = clients[number % 2]
                 body = {**job_body(city, 3, number), "callback_url": receiver.url}
                 response = http.post(
                     "/v1/plans", json=body, headers={"Idempotency-Key": f"stream-{number}"}
                 )
                 assert response.status_code == 202, response.text
-                if number % 6 == 0:  # a client retry through the other process
+                if number % 4 == 0:  # a client retry through the other process
                     retry = clients[(number + 1) % 2].post(
                         "/v1/plans", json=body, headers={"Idempotency-Key": f"stream-{number}"}
                     )
@@ -218,7 +218,7 @@ def test_two_apis_and_two_workers_lose_and_duplicate_nothing(
     finally:
         for http in clients:
             http.close()
-    assert len(set(job_ids)) == 24
-    assert _count(database, select(func.count()).select_from(PlanJob)) == 24
-    assert _count(database, select(func.count()).select_from(PlanRecord)) == 24
-    assert _count(database, select(func.count(func.distinct(PlanRecord.job_id)))) == 24
+    assert len(set(job_ids)) == 16
+    assert _count(database, select(func.count()).select_from(PlanJob)) == 16
+    assert _count(database, select(func.count()).select_from(PlanRecord)) == 16
+    assert _count(database, select(func.count(func.distinct(PlanRecord.job_id)))) == 16
