@@ -22,6 +22,8 @@ from app.common.openapi import restore_examples
 from app.db.startup import StartupMigration
 from app.errors import document_problems, install_handlers
 from app.idempotency.service import purge_expired
+from app.jobs.router import router as jobs_router
+from app.jobs.runtime import start_jobs
 from app.missions.router import router as missions_router
 from app.ops.access_log import AccessLog, configure_logging
 from app.ops.arrival import RequestArrival
@@ -90,10 +92,12 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         else:
             await run_in_threadpool(_startup_housekeeping, resources)
         app.state.resources = resources
+        app.state.jobs = start_jobs(resources)
         try:
             yield
         finally:
             migration.stop()
+            app.state.jobs.close()
             resources.engine.dispose()
 
     app = PlannerAPI(
@@ -126,6 +130,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         plans_router,
         missions_router,
         views_router,
+        jobs_router,
     ):
         app.include_router(router)
     return app

@@ -70,6 +70,8 @@ class PlanAnswer:
     document: dict[str, Any]
     is_problem: bool = False
     replayed: bool = False
+    job_id: str | None = None
+    """A replayed key whose first request became an asynchronous job (202): app/jobs/ answers."""
 
 
 class PlanService:
@@ -85,17 +87,11 @@ class PlanService:
     def create(self, request: PlanRequest, idempotency_key: str | None = None) -> PlanAnswer:
         if idempotency_key is None:
             return PlanAnswer(201, self._counted(request, None))
-        settings = self.resources.settings
-        if self.resources.idempotency_purge.due():
-            purge_expired(self.session)
-        store = IdempotencyStore(
-            self.session,
-            self.tenant_id,
-            settings.idempotency_ttl_s,
-            stale_after_s=2 * settings.planning_time_budget_s + settings.index_wait_s + 60,
-        )
+        store = self.idempotency_store()
         claim = store.claim(idempotency_key, fingerprint(request))
         if isinstance(claim, Stored):
+            if claim.job_id is not None:
+                return PlanAnswer(claim.status, {}, replayed=True, job_id=claim.job_id)
             if claim.problem is not None:
                 return PlanAnswer(claim.status, claim.problem, is_problem=True, replayed=True)
             assert claim.plan_id is not None
@@ -108,6 +104,19 @@ class PlanService:
         except BaseException:
             store.release(claim)
             raise
+
+    def idempotency_store(self) -> IdempotencyStore:
+        """The tenant's keys (purged of expired ones at most hourly); a claim is abandoned
+        once older than any request can run."""
+        settings = self.resources.settings
+        if self.resources.idempotency_purge.due():
+            purge_expired(self.session)
+        return IdempotencyStore(
+            self.session,
+            self.tenant_id,
+            settings.idempotency_ttl_s,
+            stale_after_s=2 * settings.planning_time_budget_s + settings.index_wait_s + 60,
+        )
 
     def _counted(self, request: PlanRequest, claim: tuple[IdempotencyStore, int] | None) -> Any:
         metrics = self.resources.metrics
@@ -122,8 +131,25 @@ class PlanService:
     def _create(
         self, request: PlanRequest, claim: tuple[IdempotencyStore, int] | None
     ) -> dict[str, Any]:
+        record, rendered = self.compute(request)
+        try:
+            self.plans.add(record)
+            if claim is not None:
+                store, claim_id = claim
+                store.complete(claim_id, record.id)
+            self.session.commit()
+        except IntegrityError as exc:
+            # The city was deleted while its plan was being made (its row is gone, so the
+            # plan's reference to it fails): the plan is not stored, and the answer says why.
+            self.session.rollback()
+            raise CityNotFound(
+                f"city {request.city_id!r} was deleted while the plan was being made"
+            ) from exc
+        return _document(record, rendered)
+
+    def validate(self, request: PlanRequest) -> None:
+        """The checks that need no planning: what an asynchronous job is refused for at once."""
         settings = self.resources.settings
-        budget = request_budget(self.arrived_s, request.options.time_budget_s, settings)
         check_safety_distance(request.options.safety_distance_m, settings)
         if len(request.deliveries) > settings.max_deliveries_per_plan:
             raise TooManyDeliveries(
@@ -132,6 +158,15 @@ class PlanService:
             )
         _check_unique_ids(request)
         CityService(self.session, self.resources, self.tenant_id).require(request.city_id)
+
+    def compute(self, request: PlanRequest) -> tuple[PlanRecord, render.RenderedPlan]:
+        """The one plan computation, of the synchronous answer and of a job's worker alike:
+        validate, load the city version, plan within the budget (from `arrived_s`: the
+        request's arrival, or the moment a worker took the job), render. The record is not
+        added to the session: the caller stores it with its own bookkeeping."""
+        settings = self.resources.settings
+        budget = request_budget(self.arrived_s, request.options.time_budget_s, settings)
+        self.validate(request)
         stations = (
             StationRepository(self.session).all(request.city_id)
             if request.options.use_charging_stations
@@ -158,20 +193,7 @@ class PlanService:
                 [{"id": e.id, "reason": e.reason, "message": e.message} for e in excluded]
             ),
         )
-        try:
-            self.plans.add(record)
-            if claim is not None:
-                store, claim_id = claim
-                store.complete(claim_id, record.id)
-            self.session.commit()
-        except IntegrityError as exc:
-            # The city was deleted while its plan was being made (its row is gone, so the
-            # plan's reference to it fails): the plan is not stored, and the answer says why.
-            self.session.rollback()
-            raise CityNotFound(
-                f"city {request.city_id!r} was deleted while the plan was being made"
-            ) from exc
-        return _document(record, rendered)
+        return record, rendered
 
     def _plan(
         self,
