@@ -55,6 +55,36 @@ class Building:
 
 
 @dataclass(frozen=True)
+class KeepOutVolume:
+    """Airspace no flown point may enter: `footprint` (local metres) between `floor_m` and
+    `ceiling_m` above the ground (`math.inf`: unlimited).
+
+    The planner-independent form of a restriction volume that is active while a leg is flown
+    (a no-fly polygon or circle, or the part of an altitude limit above `max_altitude_m`); the
+    verifiers judge every returned path against these as they judge buildings.
+    """
+
+    footprint: Polygon | MultiPolygon
+    floor_m: float
+    ceiling_m: float
+    id: str = ""
+
+    def __post_init__(self) -> None:
+        _require(
+            isinstance(self.footprint, (Polygon, MultiPolygon)),
+            "footprint must be a Polygon or MultiPolygon",
+        )
+        _require(not self.footprint.is_empty, f"volume {self.id!r}: empty footprint")
+        _require(shapely.is_valid(self.footprint), f"volume {self.id!r}: invalid footprint")
+        _finite("floor_m", self.floor_m)
+        _require(self.floor_m >= 0, f"volume {self.id!r}: floor_m must be >= 0")
+        _require(
+            not math.isnan(self.ceiling_m) and self.ceiling_m > self.floor_m,
+            f"volume {self.id!r}: ceiling_m must be above floor_m",
+        )
+
+
+@dataclass(frozen=True)
 class Bounds:
     """The closed interval a physical input must lie in, with its unit and the reason for the
     numbers. One table (`VEHICLE_BOUNDS`, `PLANNING_BOUNDS`) serves the core's own checks, the

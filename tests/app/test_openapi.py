@@ -47,7 +47,8 @@ def test_heights_are_documented_as_above_ground() -> None:
 # -- operations clients can generate from (issue 9.6) ------------------------------------------
 
 README = Path(__file__).resolve().parents[2] / "README.md"
-OPERATION_ID = re.compile(r"^(get|list|create|put|delete|revoke|plan|replan|cancel|rotate)[A-Z][A-Za-z]*$")
+HOUSE_VERBS = "get|list|create|put|delete|revoke|plan|replan|cancel|rotate"
+OPERATION_ID = re.compile(rf"^({HOUSE_VERBS})[A-Z][A-Za-z]*$")
 """camelCase, starting with a verb of the house: `createPlan`, `getPlanRoute`, `putBuildings`."""
 
 
