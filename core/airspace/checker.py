@@ -27,9 +27,10 @@ The rules, stated once:
   one's margin: leaving or reaching the margin is allowed, coming closer than `hard_m` is
   not); it stays out of the exempt envelopes' exact zones grown by `hard_m`; clear of every
   keep-out. With `hard_m == grow_m` the end relaxation does nothing (the baselines' rule).
-- **flown samples**: every sample outside every non-exempt envelope grown by `hard_m` sideways
-  and over the top, outside the exempt envelopes' exact zones grown by `hard_m`, and clear of
-  every keep-out.
+- **flown samples**: every sample between the ground and the ceiling (a Dubins profile's
+  vertical arcs may overshoot the waypoints' heights), outside every non-exempt envelope grown
+  by `hard_m` sideways and over the top, outside the exempt envelopes' exact zones grown by
+  `hard_m`, and clear of every keep-out.
 
 Safety is not judged here: every returned path is verified against the real prisms by
 `core.verify`, which shares nothing with this module. These rules keep the planner's own
@@ -273,6 +274,9 @@ class AirspaceChecker:
 
     # -- flown samples -----------------------------------------------------------------------
     def samples_clear(self, samples: FloatArray) -> bool:
+        heights = samples[:, 2]
+        if len(heights) and not (heights.max() <= self.ceiling_m and heights.min() >= 0.0):
+            return False
         hard = self.margins.hard_m
         layer = self.layer
         if layer.first_point_conflict(samples, hard, hard, skip=self.exempt) is not None:

@@ -152,14 +152,15 @@ class EndRoom:
             reason, building = FailureReason.NO_ROOM_TO_CLIMB_OUT, self.climb_helices.building
             message = (
                 "no room to climb out of the start: no straight climb to cruise altitude fits "
-                "in any direction and every helix over it comes too close to a building"
-                + (" (nor to glide in to the goal)" if glide else "")
+                "in any direction and every helix over it comes too close to a building or "
+                "rises above the ceiling" + (" (nor to glide in to the goal)" if glide else "")
             )
         elif glide:
             reason, building = FailureReason.NO_ROOM_TO_GLIDE_IN, self.glide_helices.building
             message = (
                 "no room to glide in to the goal: no straight glide from cruise altitude fits "
-                "in any direction and every helix over it comes too close to a building"
+                "in any direction and every helix over it comes too close to a building or "
+                "rises above the ceiling"
             )
         else:
             return blocked

@@ -78,9 +78,25 @@ def configurations(points: Sequence[Point3], vehicle: Vehicle) -> list[Configura
         else:
             # A vertical step (a fixed-wing helix climb or descent): face the way it goes on.
             heading = headings[0] if i == 0 or not headings else headings[-1]
-        pitch = math.atan2(direction[2], horizontal)
-        poses.append(Configuration(p[0], p[1], p[2], heading, min(max(pitch, -descent), climb)))
+        pitch = min(max(math.atan2(direction[2], horizontal), -descent), climb)
+        rises = [abs(float(v[2])) for v in vectors if math.hypot(v[0], v[1]) <= 1e-9]
+        if rises:
+            pitch = _helix_pitch(pitch, min(rises), vehicle)
+        poses.append(Configuration(p[0], p[1], p[2], heading, pitch))
     return poses
+
+
+def _helix_pitch(pitch: float, rise_m: float, vehicle: Vehicle) -> float:
+    """`pitch` at the end of a vertical step (a helix over an end point), made no steeper than
+    a vertical arc can turn within half the step's height.
+
+    The Dubins profile leaves such a pose along a vertical arc that turns its pitch to the
+    level of the next waypoint; that arc alone climbs (or drops) R_v (1 - cos pitch). With a
+    large vertical radius that is more than the helix's height, and the path would overshoot
+    the cruise altitude, possibly the ceiling, however many loops it makes."""
+    radius = VERTICAL_RADIUS_HEADROOM * vehicle.min_vertical_radius_m
+    limit = math.acos(max(-1.0, 1.0 - 0.5 * rise_m / radius))
+    return min(max(pitch, -limit), limit)
 
 
 def flyable_samples(

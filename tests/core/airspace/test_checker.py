@@ -49,6 +49,7 @@ def test_points_and_samples_are_judged_as_brute_force_judges_them(scene: Scene, 
     expected = ~hard & (points[:, 2] <= CEILING_M)
     assert [checker.point_clear(p) for p in points] == expected.tolist()
     flown = _inside(layer, points, MARGINS.hard_m, MARGINS.hard_m).any(axis=1)
+    flown |= points[:, 2] > CEILING_M  # a flown sample over the ceiling is not clear either
     for k in range(0, 200, 20):
         chunk = points[k : k + 20]
         assert checker.samples_clear(chunk) == (not flown[k : k + 20].any())
