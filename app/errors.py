@@ -24,6 +24,8 @@ from pydantic import BaseModel, ConfigDict, Field
 from sqlalchemy.exc import DBAPIError, InterfaceError, OperationalError
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
+from core import MAX_LEG_SAMPLES, MAX_PATH_STRETCH, TURN_ALLOWANCE
+
 PROBLEM_MEDIA_TYPE = "application/problem+json"
 PROBLEM_TYPE_PREFIX = "/problems/"
 """Problem types are full-path references (`/problems/no_path`), resolved against the service
@@ -127,6 +129,12 @@ class Problem(BaseModel):
     available_wh: float | None = Field(
         default=None,
         description="`exceeds_battery`: the vehicle's battery less the reserve (Wh).",
+    )
+    length_m: float | None = Field(
+        default=None, description="`path_too_long`: length of the path the planner found (m)."
+    )
+    max_length_m: float | None = Field(
+        default=None, description="`path_too_long`: the longest this leg may be (m)."
     )
     request_id: str | None = Field(
         default=None,
@@ -452,6 +460,40 @@ class ExceedsBattery(UnprocessableError):
             super()
             .problem()
             .model_copy(update={"needed_wh": self.needed_wh, "available_wh": self.available_wh})
+        )
+
+
+class PathTooLong(UnprocessableError):
+    """A leg whose only flyable path is longer than a leg may be, with both figures."""
+
+    code = "path_too_long"
+    title = "The only flyable path is longer than a leg may be"
+    meaning = (
+        "The planner found a flyable path, but longer than a leg may be: more than "
+        f"{MAX_PATH_STRETCH:g} times the straight distance (with the climb to cruise altitude "
+        f"and the descent at the pitch limits, plus {TURN_ALLOWANCE} full turns), or more than "
+        f"{MAX_LEG_SAMPLES:,} samples. `length_m` is the path's length, `max_length_m` the "
+        "limit. Nothing was sampled or returned."
+    )
+    remedy = (
+        "Use a vehicle with steeper climb and descent limits or tighter turns, a lower "
+        "`cruise_altitude_m`, or positions closer together."
+    )
+
+    def __init__(self, length_m: float, max_length_m: float, errors: list[ErrorItem]) -> None:
+        super().__init__(
+            f"the only flyable path found is {length_m:.0f} m long; this leg may be at most "
+            f"{max_length_m:.0f} m",
+            errors,
+        )
+        self.length_m = round(length_m, 2)
+        self.max_length_m = round(max_length_m, 2)
+
+    def problem(self) -> Problem:
+        return (
+            super()
+            .problem()
+            .model_copy(update={"length_m": self.length_m, "max_length_m": self.max_length_m})
         )
 
 

@@ -51,6 +51,7 @@ FAILURE_CODES = {
     FailureReason.NO_ROOM_TO_GLIDE_IN: "no_room_to_glide_in",
     FailureReason.ABOVE_MAX_ALTITUDE: "above_max_altitude",
     FailureReason.BUDGET_EXHAUSTED: "planning_timeout",
+    FailureReason.PATH_TOO_LONG: "path_too_long",
 }
 
 

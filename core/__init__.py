@@ -21,6 +21,7 @@ from core.airspace.envelope import Envelope, fit_envelope, fit_envelopes
 from core.airspace.obstacles import EnvelopeLayer, ObstacleIndex, building_envelopes
 from core.airspace.stops import StopCheck, check_stop
 from core.energy import energy_rates, path_energy_wh, path_length_m
+from core.leg.limits import MAX_LEG_SAMPLES, MAX_PATH_STRETCH, TURN_ALLOWANCE
 from core.leg.planner import plan_leg
 from core.mission.items import (
     WINCH_RATE_MPS,
@@ -77,8 +78,11 @@ from core.verify import PrismSet, verify_path, violations
 __all__ = [
     "DEFAULT_METHOD",
     "MAX_ALTITUDE_M",
+    "MAX_LEG_SAMPLES",
+    "MAX_PATH_STRETCH",
     "METHODS",
     "PLANNING_BOUNDS",
+    "TURN_ALLOWANCE",
     "VEHICLE_BOUNDS",
     "WINCH_RATE_MPS",
     "AirspaceChecker",

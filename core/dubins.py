@@ -59,7 +59,7 @@ from typing import Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from core.model import Configuration
+from core.model import Configuration, check_deadline
 
 FloatArray = NDArray[np.float64]
 
@@ -542,6 +542,9 @@ def _solve(
 
 _Piece = tuple[int, float, float]  # (turn +1/0/-1, length m, radius m)
 
+SAMPLE_BLOCK = 16_384
+"""Samples evaluated between two deadline checks (a few milliseconds of work)."""
+
 
 def _eval_planar(
     x0: float, y0: float, h0: float, pieces: list[_Piece], u: FloatArray
@@ -599,14 +602,30 @@ class DubinsPath3D:
     vertical_word: str
     vertical_segments_m: tuple[float, float, float]
 
-    def sample_states(self, step_m: float) -> FloatArray:
+    def sample_states(self, step_m: float, *, deadline: float = math.inf) -> FloatArray:
         """(N, 5) array of x, y, z, heading, pitch at equal 3D arc-length spacing strictly below
-        `step_m` (N >= 2); the first and last rows are exactly the start and goal."""
+        `step_m` (N >= 2); the first and last rows are exactly the start and goal.
+
+        Sampled in blocks of `SAMPLE_BLOCK`, checking `deadline` (time.monotonic) before each:
+        past it, `PlanningTimeoutError` (a long helix must not outlast the budget)."""
         if not step_m > 0.0:
             raise ValueError("step_m must be > 0")
+        check_deadline(deadline, "sampling a Dubins path")
         n = math.floor(self.length_m / step_m) + 2
         t = np.linspace(0.0, self.length_m, n)
+        out = np.empty((n, 5), dtype=np.float64)
+        for first in range(0, n, SAMPLE_BLOCK):
+            check_deadline(deadline, "sampling a Dubins path")
+            block = slice(first, min(n, first + SAMPLE_BLOCK))
+            out[block] = self._states_at(t[block])
         s0, g0 = self.start, self.goal
+        out[0] = (s0.x, s0.y, s0.z, s0.heading_rad, s0.pitch_rad)
+        out[-1] = (g0.x, g0.y, g0.z, g0.heading_rad, g0.pitch_rad)
+        return out
+
+    def _states_at(self, t: FloatArray) -> FloatArray:
+        """x, y, z, heading, pitch at 3D arc lengths `t`."""
+        s0 = self.start
         vpieces = _pieces(self.vertical_word, self.vertical_segments_m, self.vertical_radius_m)
         s, z, pitch = _eval_planar(0.0, s0.z, s0.pitch_rad, vpieces, t)
         hpieces: list[_Piece] = []
@@ -621,17 +640,15 @@ class DubinsPath3D:
         x, y, heading = _eval_planar(
             s0.x, s0.y, s0.heading_rad, hpieces, np.clip(s, 0.0, self.horizontal_length_m)
         )
-        out = np.empty((n, 5), dtype=np.float64)
+        out = np.empty((len(t), 5), dtype=np.float64)
         out[:, 0], out[:, 1], out[:, 2] = x, y, z
         out[:, 3] = (heading + math.pi) % _TWO_PI - math.pi
         out[:, 4] = pitch
-        out[0] = (s0.x, s0.y, s0.z, s0.heading_rad, s0.pitch_rad)
-        out[-1] = (g0.x, g0.y, g0.z, g0.heading_rad, g0.pitch_rad)
         return out
 
-    def sample(self, step_m: float) -> FloatArray:
+    def sample(self, step_m: float, *, deadline: float = math.inf) -> FloatArray:
         """(N, 3) array of x, y, z; see `sample_states`."""
-        return self.sample_states(step_m)[:, :3].copy()
+        return self.sample_states(step_m, deadline=deadline)[:, :3].copy()
 
 
 def dubins_path_3d(

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import enum
 import math
+import time
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -247,6 +248,10 @@ class FailureReason(enum.StrEnum):
     """Likewise at the goal: no straight glide-in and no clear helix over it."""
     ABOVE_MAX_ALTITUDE = "above_max_altitude"
     BUDGET_EXHAUSTED = "budget_exhausted"
+    PATH_TOO_LONG = "path_too_long"
+    """The only flyable path found is longer than the leg may be (`core.leg.limits`): too
+    long against the straight distance, or too many samples for one answer. The failure
+    carries both figures (`length_m`, `max_length_m`)."""
 
 
 class Strategy(enum.StrEnum):
@@ -317,6 +322,10 @@ class LegFailure:
     message: str
     building_id: str | None = None
     decisions: tuple[Decision, ...] = ()
+    length_m: float | None = None
+    """`path_too_long`: the length of the path found (m)."""
+    max_length_m: float | None = None
+    """`path_too_long`: the longest the leg may be (m)."""
 
 
 class UnsafePathError(AssertionError):
@@ -326,3 +335,12 @@ class UnsafePathError(AssertionError):
 class PlanningTimeoutError(Exception):
     """The planning time budget ran out before a complete answer was found. Never a partial
     result: callers get this instead."""
+
+
+def check_deadline(deadline: float, doing: str) -> None:
+    """Raise `PlanningTimeoutError` once `time.monotonic()` is past `deadline`.
+
+    Called inside the loops that grow with a path's length (sampling, verification), not only
+    between planning steps, so that no single step can run far past the budget."""
+    if time.monotonic() > deadline:
+        raise PlanningTimeoutError(f"the planning time budget ran out while {doing}")

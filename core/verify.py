@@ -38,7 +38,14 @@ from collections.abc import Sequence
 import numpy as np
 import shapely
 
-from core.model import Building, ClearanceReport, FloatArray, PlanningParams, Vehicle
+from core.model import (
+    Building,
+    ClearanceReport,
+    FloatArray,
+    PlanningParams,
+    Vehicle,
+    check_deadline,
+)
 
 SEARCH_RADIUS_M = 50.0
 """Clearances are measured up to this distance; a path further from every building reports
@@ -60,7 +67,9 @@ _CHUNK_POINTS = 32
 """Dense points per chunk of the broad phase (8 m of path at 0.25 m spacing)."""
 
 _FIRST_BATCH_PAIRS = 8
-"""(chunk, building) pairs measured in the first batch; each later batch doubles."""
+_MAX_BATCH_PAIRS = 4096
+"""(chunk, building) pairs measured in the first batch; each later batch doubles, up to the
+most measured between two deadline checks (some tens of milliseconds)."""
 
 
 class PrismSet:
@@ -86,6 +95,7 @@ def verify_path(
     vertical_ends: bool,
     search_radius_m: float = SEARCH_RADIUS_M,
     spacing_m: float = SPACING_M,
+    deadline: float = math.inf,
 ) -> ClearanceReport:
     """Measure the polyline through `samples` ((N, 3) x, y, z; N >= 1) against `prisms`.
 
@@ -93,6 +103,9 @@ def verify_path(
     and landing) are left out of the pitch range and the vertical curvature; without it they
     count as 90-degree pitch like any other step. A path with no non-vertical step reports a
     pitch range of 0.
+
+    The planner passes its `deadline` (time.monotonic): the clearance search checks it before
+    every batch of exact distances and raises `PlanningTimeoutError` past it.
     """
     points = np.asarray(samples, dtype=float)
     if points.ndim != 2 or points.shape[1] != 3 or len(points) == 0:
@@ -102,7 +115,7 @@ def verify_path(
     if not (search_radius_m > 0 and spacing_m > 0):
         raise ValueError("search_radius_m and spacing_m must be > 0")
     points = _without_repeats(points)
-    clearance, nearest = _least_clearance(points, prisms, search_radius_m, spacing_m)
+    clearance, nearest = _least_clearance(points, prisms, search_radius_m, spacing_m, deadline)
     horizontal, vertical, pitch_min, pitch_max = _shape(points, vertical_ends)
     return ClearanceReport(
         min_clearance_m=clearance,
@@ -185,12 +198,13 @@ def _densify(points: FloatArray, spacing_m: float) -> tuple[FloatArray, FloatArr
 
 
 def _least_clearance(
-    points: FloatArray, prisms: PrismSet, radius: float, spacing_m: float
+    points: FloatArray, prisms: PrismSet, radius: float, spacing_m: float, deadline: float
 ) -> tuple[float, str | None]:
     """Certified lower bound of the polyline's distance to the prisms, capped at `radius`, and
     the building it was found against (branch and bound, see the module docstring)."""
     if len(prisms) == 0:
         return radius, None
+    check_deadline(deadline, "verifying the path")
     dense, piece_length = _densify(points, spacing_m)
     last = len(dense) - 1
     starts = np.arange(0, max(last, 1), _CHUNK_POINTS)
@@ -216,6 +230,7 @@ def _least_clearance(
     best, best_index = radius, -1
     position, batch = 0, _FIRST_BATCH_PAIRS
     while position < len(lower) and lower[position] < best:
+        check_deadline(deadline, "verifying the path")
         stop = min(position + batch, int(np.searchsorted(lower, best, side="left")))
         value, index = _pairs_bound(
             dense,
@@ -227,7 +242,7 @@ def _least_clearance(
         )
         if value < best:
             best, best_index = value, index
-        position, batch = stop, 2 * batch
+        position, batch = stop, min(2 * batch, _MAX_BATCH_PAIRS)
     return best, (prisms.ids[best_index] if best_index >= 0 else None)
 
 

@@ -17,6 +17,7 @@ from app.errors import (
     ExceedsBattery,
     NonFiniteResult,
     OutsideCoverage,
+    PathTooLong,
     PlanningFailed,
     PlanningTimeout,
     UnprocessableError,
@@ -100,11 +101,10 @@ class PathService:
                 )
         if isinstance(result, LegFailure):
             code = FAILURE_CODES[result.reason]
-            raise PlanningFailed(
-                code,
-                result.message,
-                [ErrorItem(id=result.building_id, reason=code, message=result.message)],
-            )
+            item = ErrorItem(id=result.building_id, reason=code, message=result.message)
+            if result.length_m is not None and result.max_length_m is not None:
+                raise PathTooLong(result.length_m, result.max_length_m, [item])
+            raise PlanningFailed(code, result.message, [item])
         if not all(map(math.isfinite, (result.length_m, result.energy_wh, result.duration_s))):
             raise NonFiniteResult("the path's length, energy or duration is not a finite number")
         leaving = leg_exit_item(context.coverage, result.samples, model.projection, "path")

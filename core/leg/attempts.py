@@ -24,6 +24,7 @@ from core.airspace.checker import AirspaceChecker, KeepOut, Margins
 from core.airspace.obstacles import EnvelopeLayer, ObstacleIndex
 from core.leg.ends import EndRoom
 from core.leg.flyable import configurations, dedupe, finish, flyable_samples, vertical_samples
+from core.leg.limits import PathTooLongError, max_length_m
 from core.leg.search import (
     LegSearch,
     Point3,
@@ -110,6 +111,25 @@ class LegRequest:
     def out_of_time(self) -> LegFailure:
         return self.failure(FailureReason.BUDGET_EXHAUSTED, "the planning time budget ran out")
 
+    @property
+    def max_length_m(self) -> float:
+        """The longest path this leg may have (`core.leg.limits`)."""
+        return max_length_m(self.start, self.goal, self.vehicle, self.params)
+
+    def too_long(
+        self, length_m: float, max_length_m: float, decisions: tuple[Decision, ...] = ()
+    ) -> LegFailure:
+        """The `path_too_long` failure of a path of `length_m`, with both figures."""
+        error = PathTooLongError(length_m, max_length_m)
+        return LegFailure(
+            FailureReason.PATH_TOO_LONG,
+            str(error),
+            None,
+            decisions,
+            length_m=error.length_m,
+            max_length_m=error.max_length_m,
+        )
+
 
 @dataclass(frozen=True)
 class Attempt:
@@ -152,7 +172,16 @@ class Attempt:
             building = int(checker.layer.owner[index]) if index is not None else None
             return leg.failure(found.reason, found.message, building, found.decisions)
         flown, top_of_climb_m = self._waypoints(leg, found.points)
-        smoothed = self._smooth(leg, checker, flown, room)
+        # A vertical take-off and landing are flown besides the Dubins path.
+        vertical_m = (
+            (top_of_climb_m - leg.start[2]) + (flown[-1][2] - leg.goal[2])
+            if self.take_off is TakeOff.VERTICAL
+            else 0.0
+        )
+        try:
+            smoothed = self._smooth(leg, checker, flown, room, leg.max_length_m - vertical_m)
+        except PathTooLongError as error:
+            return leg.too_long(error.length_m + vertical_m, leg.max_length_m, found.decisions)
         if smoothed is None:
             if time.monotonic() > leg.deadline:
                 return leg.out_of_time()
@@ -165,9 +194,19 @@ class Attempt:
         samples, poses = smoothed
         if self.take_off is TakeOff.VERTICAL:
             samples = _vertical_ends(leg, samples, top_of_climb_m)
-        return finish(
-            samples, poses, found.decisions, leg.obstacles, leg.vehicle, leg.params, leg.payload_kg
-        )
+        try:
+            return finish(
+                samples,
+                poses,
+                found.decisions,
+                leg.obstacles,
+                leg.vehicle,
+                leg.params,
+                leg.payload_kg,
+                deadline=leg.deadline,
+            )
+        except PathTooLongError as error:
+            return leg.too_long(error.length_m, error.max_length_m, found.decisions)
 
     def _search(self, leg: LegRequest, checker: AirspaceChecker) -> SearchResult | SearchFailure:
         """The waypoint search from where this take-off starts it, and the visibility-graph
@@ -224,13 +263,19 @@ class Attempt:
         return dedupe(points), top_of_climb_m
 
     def _smooth(
-        self, leg: LegRequest, checker: AirspaceChecker, flown: list[Point3], room: EndRoom
+        self,
+        leg: LegRequest,
+        checker: AirspaceChecker,
+        flown: list[Point3],
+        room: EndRoom,
+        max_length_m: float,
     ) -> tuple[FloatArray, tuple[Configuration, ...]] | None:
         """The flyable samples through the waypoints that the checker finds clear: a helix
         may turn either way and leave in any direction, so where the first one touches a
-        building beside the start or goal, the others are tried (and `room` told where)."""
+        building beside the start or goal, the others are tried (and `room` told where).
+        Raises `PathTooLongError` for a path longer than `max_length_m`."""
         for turn in HELIX_HEADINGS if self.has_helix else (0.0,):
-            candidate = self._flyable(leg, flown, turn)
+            candidate = self._flyable(leg, flown, turn, max_length_m)
             if candidate is None:
                 continue
             if checker.samples_clear(candidate[0]):
@@ -246,7 +291,7 @@ class Attempt:
         return None
 
     def _flyable(
-        self, leg: LegRequest, flown: list[Point3], turn: float
+        self, leg: LegRequest, flown: list[Point3], turn: float, max_length_m: float
     ) -> tuple[FloatArray, tuple[Configuration, ...]] | None:
         if len(flown) == 1:
             return np.asarray([flown[0]]), tuple(configurations(flown, leg.vehicle))
@@ -256,6 +301,8 @@ class Attempt:
             leg.params.sample_step_m,
             start_turn=turn if self.take_off is TakeOff.HELIX else 0.0,
             end_turn=turn if self.landing is Landing.HELIX else 0.0,
+            max_length_m=max_length_m,
+            deadline=leg.deadline,
         )
 
 

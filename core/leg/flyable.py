@@ -20,6 +20,7 @@ import numpy as np
 from core.airspace.obstacles import ObstacleIndex
 from core.dubins import dubins_path_3d
 from core.energy import path_energy_wh, path_length_m
+from core.leg.limits import MAX_LEG_SAMPLES, PathTooLongError, sample_step_m
 from core.leg.search import Point3
 from core.model import (
     Configuration,
@@ -35,10 +36,9 @@ from core.verify import verify_path, violations
 
 PITCH_HEADROOM = 0.98
 VERTICAL_RADIUS_HEADROOM = 1.03
-SAMPLES_PER_RADIUS = 0.25
 """Flyable paths use 98 % of the pitch limits and 103 % of the vertical radius, sampled at most
-a quarter of the smaller turning radius apart: the polyline's chords then stay within the
-vehicle's limits as the verifier measures them."""
+a quarter of the smaller turning radius apart (`core.leg.limits.sample_step_m`): the
+polyline's chords then stay within the vehicle's limits as the verifier measures them."""
 
 
 def vertical_samples(x: float, y: float, z0: float, z1: float, step: float) -> FloatArray:
@@ -106,24 +106,24 @@ def flyable_samples(
     *,
     start_turn: float = 0.0,
     end_turn: float = 0.0,
+    max_length_m: float = math.inf,
+    deadline: float = math.inf,
 ) -> tuple[FloatArray, tuple[Configuration, ...]] | None:
     """Samples (at most `step` apart) of the 3D Dubins path through distinct waypoints, and
     the poses used at them; None where a Dubins path is missing. `start_turn` and `end_turn`
     turn the heading at the first and last pose (radians), for helices over an end point.
     Shared with the benchmark's baselines, so that every planner is made flyable the same
-    way."""
+    way.
+
+    The whole path is solved before any of it is sampled: one longer than `max_length_m`
+    raises `PathTooLongError` (its length is the work sampling and verifying it would cost),
+    and sampling raises `PlanningTimeoutError` once past `deadline`."""
     poses = configurations(points, vehicle)
     if start_turn:
         poses[0] = replace(poses[0], heading_rad=poses[0].heading_rad + start_turn)
     if end_turn:
         poses[-1] = replace(poses[-1], heading_rad=poses[-1].heading_rad + end_turn)
-    # What the client flies is the polyline through the samples, and a chord across a turn
-    # reads steeper and bends harder in pitch than the arc it cuts: sample finely against the
-    # radii and keep a little headroom on the limits, so the polyline itself stays within them.
-    step = min(
-        step, SAMPLES_PER_RADIUS * min(vehicle.min_turn_radius_m, vehicle.min_vertical_radius_m)
-    )
-    chunks = []
+    paths = []
     for a, b in itertools.pairwise(poses):
         path = dubins_path_3d(
             a,
@@ -135,7 +135,15 @@ def flyable_samples(
         )
         if path is None:
             return None
-        chunks.append(path.sample(step)[:-1])
+        paths.append(path)
+    length = math.fsum(path.length_m for path in paths)
+    if length > max_length_m:
+        raise PathTooLongError(length, max_length_m)
+    # What the client flies is the polyline through the samples, and a chord across a turn
+    # reads steeper and bends harder in pitch than the arc it cuts: sample finely against the
+    # radii and keep a little headroom on the limits, so the polyline itself stays within them.
+    step = sample_step_m(vehicle, step)
+    chunks = [path.sample(step, deadline=deadline)[:-1] for path in paths]
     chunks.append(np.asarray([[poses[-1].x, poses[-1].y, poses[-1].z]]))
     return np.vstack(chunks), tuple(poses)
 
@@ -156,8 +164,18 @@ def finish(
     vehicle: Vehicle,
     params: PlanningParams,
     payload_kg: float,
+    *,
+    deadline: float,
 ) -> LegResult:
-    report = verify_path(samples, obstacles.prisms, vertical_ends=vehicle.vertical_takeoff)
+    """The verified leg through `samples`. Raises `PathTooLongError` for more samples than
+    one leg may have, `PlanningTimeoutError` where verification runs past `deadline`, and
+    `UnsafePathError` for a path the independent verifier refuses (a bug)."""
+    if len(samples) > MAX_LEG_SAMPLES:
+        length = path_length_m(samples)
+        raise PathTooLongError(length, length * MAX_LEG_SAMPLES / len(samples))
+    report = verify_path(
+        samples, obstacles.prisms, vertical_ends=vehicle.vertical_takeoff, deadline=deadline
+    )
     broken = violations(report, vehicle, params)
     if broken:
         raise UnsafePathError("planned path failed verification: " + "; ".join(broken))

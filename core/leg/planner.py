@@ -45,6 +45,7 @@ from core.model import (
     LegFailure,
     LegResult,
     PlanningParams,
+    PlanningTimeoutError,
     Strategy,
     Vehicle,
 )
@@ -67,7 +68,9 @@ def plan_leg(
     `strategy` orders the waypoint search (`Strategy.ENERGY`, best first on energy, or
     `Strategy.PAPER`, the seed paper's depth-first selection). Returns a verified `LegResult`,
     or a `LegFailure` with the reason and the building involved; never a path that fails
-    verification. Raises ValueError for a request no city could satisfy (a payload over the
+    verification, and never one longer than `core.leg.limits.max_length_m` (`path_too_long`,
+    refused before it is sampled). Running out of the budget anywhere, inside sampling and
+    verification included, is `budget_exhausted`. Raises ValueError for a request no city could satisfy (a payload over the
     vehicle's maximum, non-finite or underground points, an unknown strategy).
 
     `keep_out` is airspace to keep out of besides the buildings (`core.airspace.checker.
@@ -82,14 +85,31 @@ def plan_leg(
     if math.dist(leg.start, leg.goal) < 1e-6:
         return _coinciding(leg)
     room = EndRoom.survey(leg.layer, leg.start, leg.goal, vehicle, params, leg.keep_out)
+    try:
+        return _fly(leg, room)
+    except PlanningTimeoutError:
+        # Raised from inside sampling or verification, where the budget ran out mid-step.
+        return leg.out_of_time()
+
+
+def _fly(leg: LegRequest, room: EndRoom) -> LegResult | LegFailure:
+    """The first attempt's verified leg, or why none gave one: a path too long where one was
+    found (it says more than `blocked`), else the last attempt's failure, explained."""
     last: LegFailure | None = None
+    too_long: LegFailure | None = None
     for attempt in attempts_for(leg, room):
         outcome = attempt.fly(leg, room)
         if isinstance(outcome, LegResult) or outcome.reason is FailureReason.BUDGET_EXHAUSTED:
             return outcome
+        if time.monotonic() > leg.deadline:
+            # A step cut short by the deadline (the visibility fallback gives up there) says
+            # nothing about the city: never report `blocked` for want of time.
+            return leg.out_of_time()
+        if outcome.reason is FailureReason.PATH_TOO_LONG:
+            too_long = too_long or outcome
         last = outcome
     assert last is not None, "every leg has at least one attempt"
-    return room.explain(last, obstacles.building_ids)
+    return too_long or room.explain(last, leg.obstacles.building_ids)
 
 
 def _request(
@@ -165,4 +185,5 @@ def _coinciding(leg: LegRequest) -> LegResult:
         leg.vehicle,
         leg.params,
         leg.payload_kg,
+        deadline=leg.deadline,
     )
