@@ -70,8 +70,9 @@ def plan_leg(
     or a `LegFailure` with the reason and the building involved; never a path that fails
     verification, and never one longer than `core.leg.limits.max_length_m` (`path_too_long`,
     refused before it is sampled). Running out of the budget anywhere, inside sampling and
-    verification included, is `budget_exhausted`. Raises ValueError for a request no city could satisfy (a payload over the
-    vehicle's maximum, non-finite or underground points, an unknown strategy).
+    verification included, is `budget_exhausted`. Raises ValueError for a request no city
+    could satisfy (a payload over the vehicle's maximum, non-finite or underground points, an
+    unknown strategy).
 
     `keep_out` is airspace to keep out of besides the buildings (`core.airspace.checker.
     KeepOut`: restriction volumes active while the leg is flown, the outside of the city's
