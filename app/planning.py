@@ -111,7 +111,8 @@ class PlanningContext:
     vehicle: Vehicle
     vehicle_id: str | None
     coverage: Coverage
-    """Where this request may fly: the operator's coverage or the buildings' (prepared)."""
+    """Where this request may fly: the operator's coverage or the buildings' (shared between
+    threads, so never prepared: see core.airspace.prepared)."""
 
 
 def load_context(

@@ -74,7 +74,9 @@ most measured between two deadline checks (some tens of milliseconds)."""
 
 class PrismSet:
     """Buildings as prisms with a spatial index over their footprints, built once per set of
-    buildings and reused for every path verified against it."""
+    buildings and reused for every path verified against it, from many threads at once: it is
+    only read (exact distances and STRtree queries, which prepare nothing shared; the
+    footprints must never be prepared, see `core.airspace.prepared`)."""
 
     def __init__(self, buildings: Sequence[Building]) -> None:
         self.buildings: tuple[Building, ...] = tuple(buildings)

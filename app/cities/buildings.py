@@ -313,11 +313,11 @@ class BuildingService:
         settings = self.resources.settings
         index = ObstacleIndex(buildings)
         index.layer(settings.default_safety_distance_m)
+        # Never prepared: the model is shared by every thread planning in this version, and
+        # the core tests coverage through each thread's own prepared copy.
         coverage = building_coverage(
             [b.footprint for b in buildings], settings.coverage_margin_m, settings.max_city_radius_m
         )
-        if coverage is not None:
-            shapely.prepare(coverage)
         return CityModel(city_id, version, projection, index, coverage)
 
     # -- read --------------------------------------------------------------------------------

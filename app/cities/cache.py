@@ -27,8 +27,9 @@ if TYPE_CHECKING:
 @dataclass(frozen=True)
 class CityModel:
     """One city version as the planner sees it. `building_coverage` is the area its buildings
-    cover (their hull grown by PLANNER_COVERAGE_MARGIN_M; None without buildings), prepared
-    for repeated tests; an operator's coverage, when the city has one, replaces it."""
+    cover (their hull grown by PLANNER_COVERAGE_MARGIN_M; None without buildings), never
+    prepared (shared between threads: the core tests it through per-thread prepared copies);
+    an operator's coverage, when the city has one, replaces it."""
 
     city_id: str
     version: int

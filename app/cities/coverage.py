@@ -44,8 +44,7 @@ def planning_coverage(city: City, model: CityModel) -> Coverage:
     """The coverage paths and plans in `model` (the city's current version) are held to."""
     require_buildings(city)
     if city.coverage_wkb is not None:
-        uploaded = shapely.from_wkb(city.coverage_wkb)
-        shapely.prepare(uploaded)
+        uploaded: Coverage = shapely.from_wkb(city.coverage_wkb)
         return uploaded
     if model.building_coverage is None:
         raise NoBuildings(

@@ -6,7 +6,9 @@ of its buildings' footprints grown by a margin (`building_coverage`), or one its
 Every end of a leg must lie in it, and every planned path must stay in it (`path_exit`), judged
 on the path's own polyline, not only on its samples.
 
-Pure geometry: shapely and numpy in, plain values out.
+Pure geometry: shapely and numpy in, plain values out. A coverage is shared by every request
+in its city, from many threads: it is only read here, and tested through the calling thread's
+own prepared copy (`core.airspace.prepared`).
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ from numpy.typing import NDArray
 from shapely.geometry import MultiPolygon, Polygon
 from shapely.geometry.base import BaseGeometry
 
+from core.airspace.prepared import prepared_copy
 from core.model import FloatArray
 
 Coverage: TypeAlias = Polygon | MultiPolygon
@@ -94,11 +97,16 @@ def polygonal(geometry: BaseGeometry) -> Coverage | None:
 
 def points_outside(coverage: Coverage, x_m: FloatArray, y_m: FloatArray) -> NDArray[np.bool_]:
     """Boolean mask of the points (local metres) outside `coverage`."""
+    return _outside(prepared_copy(coverage), x_m, y_m)
+
+
+def _outside(prepared: Coverage, x_m: FloatArray, y_m: FloatArray) -> NDArray[np.bool_]:
+    """`points_outside` on this thread's prepared copy of the coverage."""
     x = np.asarray(x_m, dtype=float)
     y = np.asarray(y_m, dtype=float)
-    inside = shapely.intersects_xy(coverage, x, y)
+    inside = shapely.intersects_xy(prepared, x, y)
     if not inside.all():
-        near = shapely.dwithin(coverage, shapely.points(x, y), BOUNDARY_TOLERANCE_M)
+        near = shapely.dwithin(prepared, shapely.points(x, y), BOUNDARY_TOLERANCE_M)
         inside = inside | near
     outside: NDArray[np.bool_] = ~inside
     return outside
@@ -113,7 +121,8 @@ def path_exit(coverage: Coverage, samples: FloatArray) -> CoverageExit | None:
     points = np.asarray(samples, dtype=float)
     if points.ndim != 2 or points.shape[1] < 2 or not len(points):
         raise ValueError("samples must be an (N, 2) or (N, 3) array with N >= 1")
-    outside = points_outside(coverage, points[:, 0], points[:, 1])
+    coverage = prepared_copy(coverage)
+    outside = _outside(coverage, points[:, 0], points[:, 1])
     if outside.any():
         first = int(np.argmax(outside))
         return CoverageExit(max(first - 1, 0), float(points[first, 0]), float(points[first, 1]))

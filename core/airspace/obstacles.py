@@ -192,8 +192,9 @@ class EnvelopeLayer:
         self._tree = shapely.STRtree(boxes)
         self._grids: dict[float, _Grid] = {}
         self._grid_lock = threading.Lock()
-        self._exact: dict[tuple[int, float], Polygon | MultiPolygon] = {}
-        self._exact_lock = threading.Lock()
+        # Exact zones are prepared, and a prepared geometry must not be shared between threads
+        # (`core.airspace.prepared`): each thread builds and prepares its own.
+        self._exact = threading.local()
 
     def __len__(self) -> int:
         return len(self.envelopes)
@@ -419,15 +420,21 @@ class EnvelopeLayer:
     # -- exact zones for envelopes the planner has to start or end inside ---------------------
     def exact_zone(self, envelope: int, grow_m: float = 0.0) -> Polygon | MultiPolygon:
         """The part's footprint grown by r (and `grow_m`): the exact keep-out outline below
-        the top. Built on first use and kept, prepared for fast repeated tests."""
+        the top. Built on first use in each thread and kept there, prepared for fast repeated
+        tests: the calling thread's own, never shared with another."""
+        zones: dict[tuple[int, float], Polygon | MultiPolygon] | None = getattr(
+            self._exact, "zones", None
+        )
+        if zones is None:
+            zones = {}
+            self._exact.zones = zones
         key = (envelope, round(grow_m, 6))
-        with self._exact_lock:
-            zone = self._exact.get(key)
-            if zone is None:
-                zone = self.parts[envelope].buffer(self.safety_distance_m + grow_m, quad_segs=8)
-                shapely.prepare(zone)
-                self._exact[key] = zone
-            return zone
+        zone = zones.get(key)
+        if zone is None:
+            zone = self.parts[envelope].buffer(self.safety_distance_m + grow_m, quad_segs=8)
+            shapely.prepare(zone)
+            zones[key] = zone
+        return zone
 
     def exact_samples_conflict(
         self, samples: FloatArray, envelopes: Iterable[int], grow_m: float
@@ -469,7 +476,11 @@ class EnvelopeLayer:
 
 
 class ObstacleIndex:
-    """A city's buildings, ready for planning: built once, shared by many legs and threads."""
+    """A city's buildings, ready for planning: built once, shared by many legs and threads.
+
+    Safe to share: its layers and prisms are numpy arrays, plain tuples and STRtrees (built
+    when made), read only; the footprints are never prepared (`core.airspace.prepared`), and
+    the only prepared geometry, a layer's exact zones, is kept per thread."""
 
     def __init__(self, buildings: Sequence[Building]) -> None:
         self.buildings: tuple[Building, ...] = tuple(buildings)
