@@ -66,6 +66,9 @@ ALTITUDE_TOLERANCE_M = 1e-6
 _CHUNK_POINTS = 32
 """Dense points per chunk of the broad phase (8 m of path at 0.25 m spacing)."""
 
+_WINDOW_SAMPLES = 8192
+"""Samples measured between two deadline checks of the clearance search (tens of ms)."""
+
 _FIRST_BATCH_PAIRS = 8
 _MAX_BATCH_PAIRS = 4096
 """(chunk, building) pairs measured in the first batch; each later batch doubles, up to the
@@ -117,7 +120,15 @@ def verify_path(
     if not (search_radius_m > 0 and spacing_m > 0):
         raise ValueError("search_radius_m and spacing_m must be > 0")
     points = _without_repeats(points)
-    clearance, nearest = _least_clearance(points, prisms, search_radius_m, spacing_m, deadline)
+    clearance, nearest = search_radius_m, None
+    # Window by window (each shares its first sample with the previous one's last, so the
+    # polyline is covered exactly), the deadline checked before each.
+    for first in range(0, max(len(points) - 1, 1), _WINDOW_SAMPLES):
+        window = points[first : first + _WINDOW_SAMPLES + 1]
+        found = _least_clearance(window, prisms, search_radius_m, spacing_m, deadline)
+        if found[0] < clearance:
+            clearance, nearest = found
+    check_deadline(deadline, "verifying the path")
     horizontal, vertical, pitch_min, pitch_max = _shape(points, vertical_ends)
     return ClearanceReport(
         min_clearance_m=clearance,
@@ -216,6 +227,7 @@ def _least_clearance(
     boxes = shapely.box(
         low[:, 0] - radius, low[:, 1] - radius, high[:, 0] + radius, high[:, 1] + radius
     )
+    check_deadline(deadline, "verifying the path")
     chunk, building = prisms.tree.query(boxes)
     bounds = prisms.bounds[building]
     dx = np.maximum.reduce(

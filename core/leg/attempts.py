@@ -44,6 +44,7 @@ from core.model import (
     PlanningParams,
     Strategy,
     Vehicle,
+    check_deadline,
 )
 
 
@@ -278,7 +279,7 @@ class Attempt:
             candidate = self._flyable(leg, flown, turn, max_length_m)
             if candidate is None:
                 continue
-            if checker.samples_clear(candidate[0]):
+            if _clear(checker, candidate[0], leg.deadline):
                 return candidate
             if self.has_helix:
                 room.record_touching(
@@ -304,6 +305,21 @@ class Attempt:
             max_length_m=max_length_m,
             deadline=leg.deadline,
         )
+
+
+CLEAR_BLOCK = 4096
+"""Flown samples checked between two deadline checks (some tens of milliseconds)."""
+
+
+def _clear(checker: AirspaceChecker, samples: FloatArray, deadline: float) -> bool:
+    """`checker.samples_clear` block by block (each block shares its first sample with the
+    previous one's last, so no step between two samples is left out), checking the deadline
+    before each: a long path must not outlast the budget here either."""
+    for first in range(0, max(len(samples) - 1, 1), CLEAR_BLOCK):
+        check_deadline(deadline, "checking the flyable path")
+        if not checker.samples_clear(samples[first : first + CLEAR_BLOCK + 1]):
+            return False
+    return True
 
 
 def _vertical_ends(leg: LegRequest, samples: FloatArray, top_of_climb_m: float) -> FloatArray:

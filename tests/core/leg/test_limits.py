@@ -163,3 +163,42 @@ def test_a_tiny_budget_on_a_long_fixed_wing_leg_is_budget_exhausted() -> None:
     )
     result = plan_leg((0, 0, 0), (15_000, 0, 0), SHED, shallow, params)
     assert isinstance(result, LegFailure) and result.reason is FailureReason.BUDGET_EXHAUSTED
+
+
+def test_an_expired_deadline_stops_the_check_of_flown_samples() -> None:
+    """The envelope check of a long flyable path goes block by block, deadline first; the
+    blocks overlap by a sample, so it judges exactly what one call would."""
+    from core.airspace.checker import AirspaceChecker, Margins
+    from core.leg.attempts import CLEAR_BLOCK, _clear
+
+    layer = WALL.layer(5.0)
+    checker = AirspaceChecker(layer, Margins(3.0, 1.0, 2.0), 90.0)
+    across = np.column_stack(
+        [
+            np.zeros(3 * CLEAR_BLOCK),
+            np.linspace(-100, 100, 3 * CLEAR_BLOCK),
+            np.full(3 * CLEAR_BLOCK, 50.0),
+        ]
+    )
+    beside = across + np.array([1500.0, 0.0, 0.0])
+    for samples in (across, beside):
+        assert _clear(checker, samples, math.inf) == checker.samples_clear(samples)
+    with pytest.raises(PlanningTimeoutError):
+        _clear(checker, beside, _expired())
+
+
+def test_verification_window_by_window_measures_what_one_pass_does() -> None:
+    from core.verify import SEARCH_RADIUS_M, SPACING_M, _least_clearance
+
+    rng = np.random.default_rng(5)
+    index = ObstacleIndex(
+        [
+            Building(box(x, y, x + 20, y + 20), 30.0, f"b{k}")
+            for k, (x, y) in enumerate(rng.uniform(-900, 900, (30, 2)))
+        ]
+    )
+    t = np.linspace(0.0, 1.0, 20_000)
+    samples = np.column_stack([1800 * t - 900, 300 * np.sin(9 * t), 20 + 15 * np.cos(5 * t)])
+    report = verify_path(samples, index.prisms, vertical_ends=False)
+    whole = _least_clearance(samples, index.prisms, SEARCH_RADIUS_M, SPACING_M, math.inf)
+    assert (report.min_clearance_m, report.nearest_building_id) == whole
