@@ -10,7 +10,9 @@ here only (a test enforces that too); the subpackages are the core's own busines
   (`core.routing`).
 - The sky: `ObstacleIndex(buildings)`, built once per set of buildings; `AirspaceChecker`, the
   one rule of what is clear (`core.airspace`); `check_stop`, whether a point is usable as a stop.
-- The independent check: `verify_path` and `violations` against the real prisms.
+- The independent checks: `verify_path` and `violations` against the real prisms (shapely),
+  and `fcl_check` / `fcl_violations` on a second engine (python-fcl, `core.verify_fcl`);
+  every returned path passes both.
 - Coverage: the area outside which nothing is known (`core.airspace.coverage`).
 - Missions an autopilot flies: `build_mission`, safe thinning (`core.mission`).
 """
@@ -73,6 +75,7 @@ from core.routing import (
 )
 from core.routing.plan import LegPlanner
 from core.verify import PrismSet, verify_path, violations
+from core.verify_fcl import FclReport, fcl_check, fcl_scene_for, fcl_violations
 
 __all__ = [
     "DEFAULT_METHOD",
@@ -96,6 +99,7 @@ __all__ = [
     "Envelope",
     "EnvelopeLayer",
     "FailureReason",
+    "FclReport",
     "FloatArray",
     "ItemKind",
     "KeepOut",
@@ -132,6 +136,9 @@ __all__ = [
     "building_envelopes",
     "check_stop",
     "energy_rates",
+    "fcl_check",
+    "fcl_scene_for",
+    "fcl_violations",
     "fit_envelope",
     "fit_envelopes",
     "hard_margin_m",

@@ -33,15 +33,20 @@ def _finite(name: str, value: float) -> None:
 
 @dataclass(frozen=True)
 class Building:
-    """A building: its footprint extruded from the ground to `height_m` (a prism).
+    """A building: its footprint extruded from `min_height_m` (0: the ground) to `height_m`
+    (a prism).
 
     `footprint` is a valid, non-empty Polygon or MultiPolygon in local metres; holes are allowed.
-    The prism, not any envelope around it, is what safety is judged against.
+    The prism, not any envelope around it, is what safety is judged against. A raised building
+    (`min_height_m` > 0: a bridge, an overhang, a skywalk, from OSM/PLATEAU `min_height`) is
+    free air under its floor for the verifiers; the planner still treats it as standing on the
+    ground (conservative: it flies over or around, never under).
     """
 
     footprint: Polygon | MultiPolygon
     height_m: float
     id: str = ""
+    min_height_m: float = 0.0
 
     def __post_init__(self) -> None:
         _require(
@@ -52,6 +57,11 @@ class Building:
         _require(shapely.is_valid(self.footprint), f"building {self.id!r}: invalid footprint")
         _finite("height_m", self.height_m)
         _require(self.height_m > 0, f"building {self.id!r}: height_m must be > 0")
+        _finite("min_height_m", self.min_height_m)
+        _require(
+            0 <= self.min_height_m < self.height_m,
+            f"building {self.id!r}: min_height_m must be >= 0 and below height_m",
+        )
 
 
 @dataclass(frozen=True)
@@ -280,7 +290,10 @@ class Decision:
 
 @dataclass(frozen=True)
 class ClearanceReport:
-    """What the independent verifier measured on a sampled path."""
+    """What the independent verifier measured on a sampled path.
+
+    `min_volume_clearance_m` is the least distance to the keep-out volumes it was given
+    (`math.inf` when given none), `nearest_volume_id` the volume it was found against."""
 
     min_clearance_m: float
     nearest_building_id: str | None
@@ -290,6 +303,8 @@ class ClearanceReport:
     max_pitch_deg: float
     min_altitude_m: float
     max_altitude_m: float
+    min_volume_clearance_m: float = math.inf
+    nearest_volume_id: str | None = None
 
 
 @dataclass(frozen=True)

@@ -1,12 +1,17 @@
 """The independent verifier: measures a sampled path against the real buildings.
 
-It judges safety against prisms (each footprint extruded from the ground to its roof), never the
+It judges safety against prisms (each footprint extruded from the ground, or from a raised
+building's floor, to its roof; a keep-out volume from its floor to its ceiling), never the
 planner's envelopes, and shares no code with `core.airspace.envelope`, so a mistake in the planner's
 geometry cannot hide itself. It uses exact shapely distances: the distance from a point to the
-prism F x (-inf, h] is exactly hypot(dh, dv), with dh the 2D distance to the footprint F (0
-inside it, the distance to a courtyard's wall inside a hole) and dv = max(0, z - h). python-fcl
-was not used: it would need every non-convex footprint (holes, multipolygons) decomposed into
-convex meshes, and it has no vectorised batch API, so it would be both more code and slower.
+prism F x [f, h] is exactly hypot(dh, dv), with dh the 2D distance to the footprint F (0
+inside it, the distance to a courtyard's wall inside a hole) and dv = max(0, z - h, f - z) (a
+building on the ground has f = -inf: nothing under the ground is free). Keep-out volumes are
+kept out of by the safety distance r exactly as buildings are (the flown path is a tube of
+radius r), and reported apart (`min_volume_clearance_m`).
+
+A second check on a different engine, `core.verify_fcl` (python-fcl: convex pieces and swept
+capsules), judges the same paths; every path leaving the core passes both.
 
 Least clearance along the POLYLINE, not only at its samples, as a certified lower bound:
 each segment is cut into pieces of at most `spacing_m` and each piece gets the larger of two
@@ -38,7 +43,14 @@ from collections.abc import Sequence
 import numpy as np
 import shapely
 
-from core.model import Building, ClearanceReport, FloatArray, PlanningParams, Vehicle
+from core.model import (
+    Building,
+    ClearanceReport,
+    FloatArray,
+    KeepOutVolume,
+    PlanningParams,
+    Vehicle,
+)
 
 SEARCH_RADIUS_M = 50.0
 """Clearances are measured up to this distance; a path further from every building reports
@@ -64,19 +76,38 @@ _FIRST_BATCH_PAIRS = 8
 
 
 class PrismSet:
-    """Buildings as prisms with a spatial index over their footprints, built once per set of
-    buildings and reused for every path verified against it."""
+    """Buildings (or keep-out volumes) as prisms with a spatial index over their footprints,
+    built once per set of buildings and reused for every path verified against it.
 
-    def __init__(self, buildings: Sequence[Building]) -> None:
+    `floors_m` is each prism's floor (-inf for a building on the ground), `heights_m` its top
+    (a volume's ceiling, `math.inf` when unlimited)."""
+
+    def __init__(
+        self, buildings: Sequence[Building] = (), *, volumes: Sequence[KeepOutVolume] = ()
+    ) -> None:
         self.buildings: tuple[Building, ...] = tuple(buildings)
-        self.ids: tuple[str, ...] = tuple(b.id for b in self.buildings)
-        self.footprints = np.array([b.footprint for b in self.buildings], dtype=object)
-        self.heights_m: FloatArray = np.array([b.height_m for b in self.buildings], dtype=float)
+        self.volumes: tuple[KeepOutVolume, ...] = tuple(volumes)
+        self.ids: tuple[str, ...] = tuple(b.id for b in self.buildings) + tuple(
+            v.id for v in self.volumes
+        )
+        self.footprints = np.array(
+            [b.footprint for b in self.buildings] + [v.footprint for v in self.volumes],
+            dtype=object,
+        )
+        self.floors_m: FloatArray = np.array(
+            [b.min_height_m if b.min_height_m > 0 else -math.inf for b in self.buildings]
+            + [v.floor_m if v.floor_m > 0 else -math.inf for v in self.volumes],
+            dtype=float,
+        )
+        self.heights_m: FloatArray = np.array(
+            [b.height_m for b in self.buildings] + [v.ceiling_m for v in self.volumes],
+            dtype=float,
+        )
         self.bounds: FloatArray = shapely.bounds(self.footprints).reshape(-1, 4)
         self.tree = shapely.STRtree(self.footprints)
 
     def __len__(self) -> int:
-        return len(self.buildings)
+        return len(self.ids)
 
 
 def verify_path(
@@ -86,8 +117,10 @@ def verify_path(
     vertical_ends: bool,
     search_radius_m: float = SEARCH_RADIUS_M,
     spacing_m: float = SPACING_M,
+    volumes: Sequence[KeepOutVolume] = (),
 ) -> ClearanceReport:
-    """Measure the polyline through `samples` ((N, 3) x, y, z; N >= 1) against `prisms`.
+    """Measure the polyline through `samples` ((N, 3) x, y, z; N >= 1) against `prisms`, and
+    against the keep-out `volumes` (restriction airspace active while it is flown).
 
     With `vertical_ends`, the purely vertical steps at the start and end (vertical take-off
     and landing) are left out of the pitch range and the vertical curvature; without it they
@@ -103,6 +136,11 @@ def verify_path(
         raise ValueError("search_radius_m and spacing_m must be > 0")
     points = _without_repeats(points)
     clearance, nearest = _least_clearance(points, prisms, search_radius_m, spacing_m)
+    volume_clearance, volume_id = (
+        _least_clearance(points, PrismSet(volumes=volumes), search_radius_m, spacing_m)
+        if volumes
+        else (math.inf, None)
+    )
     horizontal, vertical, pitch_min, pitch_max = _shape(points, vertical_ends)
     return ClearanceReport(
         min_clearance_m=clearance,
@@ -113,6 +151,8 @@ def verify_path(
         max_pitch_deg=pitch_max,
         min_altitude_m=float(points[:, 2].min()),
         max_altitude_m=float(points[:, 2].max()),
+        min_volume_clearance_m=volume_clearance,
+        nearest_volume_id=volume_id,
     )
 
 
@@ -134,6 +174,11 @@ def violations(
         found.append(
             f"clearance {report.min_clearance_m:.3f} m to building "
             f"{report.nearest_building_id!r} is under the safety distance {r} m"
+        )
+    if report.min_volume_clearance_m < r:
+        found.append(
+            f"clearance {report.min_volume_clearance_m:.3f} m to keep-out volume "
+            f"{report.nearest_volume_id!r} is under the safety distance {r} m"
         )
     horizontal_limit = (1.0 + curvature_tolerance) / vehicle.min_turn_radius_m
     if report.max_horizontal_curvature_per_m > horizontal_limit:
@@ -208,7 +253,13 @@ def _least_clearance(
     dy = np.maximum.reduce(
         [bounds[:, 1] - high[chunk, 1], low[chunk, 1] - bounds[:, 3], np.zeros(len(chunk))]
     )
-    dz = np.maximum(low[chunk, 2] - prisms.heights_m[building], 0.0)
+    dz = np.maximum.reduce(
+        [
+            low[chunk, 2] - prisms.heights_m[building],
+            prisms.floors_m[building] - high[chunk, 2],
+            np.zeros(len(chunk)),
+        ]
+    )
     lower = np.sqrt(dx * dx + dy * dy + dz * dz)
     order = np.argsort(lower, kind="stable")
     chunk, building, lower = chunk[order], building[order], lower[order]
@@ -247,7 +298,13 @@ def _pairs_bound(
     owner = building[pair]
     xyz = dense[index]
     dh = shapely.distance(shapely.points(xyz[:, :2]), prisms.footprints[owner])
-    dv = np.maximum(xyz[:, 2] - prisms.heights_m[owner], 0.0)
+    dv = np.maximum.reduce(
+        [
+            xyz[:, 2] - prisms.heights_m[owner],
+            prisms.floors_m[owner] - xyz[:, 2],
+            np.zeros(len(xyz)),
+        ]
+    )
     squared = dh * dh + dv * dv
     # Pieces joining consecutive dense points of the same pair; two lower bounds each.
     inner = pair[1:] == pair[:-1]
@@ -259,11 +316,19 @@ def _pairs_bound(
     s_safe = np.where(tiny, 1.0, s)
     t = np.clip(0.5 * (s_safe - (d1 - d0) / s_safe), 0.0, s_safe)
     concave = np.where(tiny, np.minimum(d0, d1), d0 + t * (d1 - d0) / s_safe - t * (s_safe - t))
-    # Exact horizontal distance of the piece and the least height over the roof at either
-    # end (dv is monotone along a piece): exact for level and vertical flight.
+    # Exact horizontal distance of the piece and the least height over the roof or under the
+    # floor along it (0 where its height range meets the prism's): exact for level and
+    # vertical flight.
     ends = np.stack((xyz[:-1, :2][inner], xyz[1:, :2][inner]), axis=1)
     dh_piece = shapely.distance(shapely.linestrings(ends), prisms.footprints[piece_owner])
-    dv_piece = np.minimum(dv[:-1][inner], dv[1:][inner])
+    z0, z1 = xyz[:-1, 2][inner], xyz[1:, 2][inner]
+    dv_piece = np.maximum.reduce(
+        [
+            np.minimum(z0, z1) - prisms.heights_m[piece_owner],
+            prisms.floors_m[piece_owner] - np.maximum(z0, z1),
+            np.zeros(len(z0)),
+        ]
+    )
     separate = dh_piece * dh_piece + dv_piece * dv_piece
     # A NaN must never pass for clearance: count it as touching.
     candidates = np.nan_to_num(np.concatenate((squared, np.maximum(concave, separate))), nan=0.0)

@@ -55,7 +55,14 @@ from app.errors import (
     VersionNotFound,
 )
 from app.resources import Resources
-from core import Building, Envelope, ObstacleIndex, building_coverage, building_envelopes
+from core import (
+    Building,
+    Envelope,
+    ObstacleIndex,
+    building_coverage,
+    building_envelopes,
+    fcl_scene_for,
+)
 
 INDEX_RETRY_AFTER_S = 5
 """Retry-After (s) when a city version's obstacle index is still being built."""
@@ -309,10 +316,12 @@ class BuildingService:
         self, city_id: str, version: int, projection: LocalProjection, buildings: list[Building]
     ) -> CityModel:
         """A planning-ready model: the index with its envelopes for the default safety
-        distance already built (other distances are built on first use)."""
+        distance and the second check's FCL scene already built (other distances are built on
+        first use)."""
         settings = self.resources.settings
         index = ObstacleIndex(buildings)
         index.layer(settings.default_safety_distance_m)
+        fcl_scene_for(index.prisms)
         coverage = building_coverage(
             [b.footprint for b in buildings], settings.coverage_margin_m, settings.max_city_radius_m
         )

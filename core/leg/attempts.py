@@ -38,6 +38,7 @@ from core.model import (
     Decision,
     FailureReason,
     FloatArray,
+    KeepOutVolume,
     LegFailure,
     LegResult,
     PlanningParams,
@@ -91,6 +92,9 @@ class LegRequest:
     """time.monotonic() at which the budget runs out."""
     keep_out: tuple[KeepOut, ...] = ()
     """Airspace to keep out of besides the buildings (every checker of the leg holds it)."""
+    volumes: tuple[KeepOutVolume, ...] = ()
+    """Restriction volumes active while the leg is flown: both verifiers judge the path
+    against them."""
 
     @property
     def layer(self) -> EnvelopeLayer:
@@ -166,7 +170,14 @@ class Attempt:
         if self.take_off is TakeOff.VERTICAL:
             samples = _vertical_ends(leg, samples, top_of_climb_m)
         return finish(
-            samples, poses, found.decisions, leg.obstacles, leg.vehicle, leg.params, leg.payload_kg
+            samples,
+            poses,
+            found.decisions,
+            leg.obstacles,
+            leg.vehicle,
+            leg.params,
+            leg.payload_kg,
+            volumes=leg.volumes,
         )
 
     def _search(self, leg: LegRequest, checker: AirspaceChecker) -> SearchResult | SearchFailure:

@@ -26,12 +26,14 @@ from core.model import (
     Decision,
     DecisionAction,
     FloatArray,
+    KeepOutVolume,
     LegResult,
     PlanningParams,
     UnsafePathError,
     Vehicle,
 )
 from core.verify import verify_path, violations
+from core.verify_fcl import fcl_violations
 
 PITCH_HEADROOM = 0.98
 VERTICAL_RADIUS_HEADROOM = 1.03
@@ -140,9 +142,16 @@ def finish(
     vehicle: Vehicle,
     params: PlanningParams,
     payload_kg: float,
+    *,
+    volumes: Sequence[KeepOutVolume] = (),
 ) -> LegResult:
-    report = verify_path(samples, obstacles.prisms, vertical_ends=vehicle.vertical_takeoff)
+    """The finished leg, once the samples pass both independent checks against the buildings
+    and `volumes` (shapely distances in `core.verify`, FCL capsules in `core.verify_fcl`):
+    a path failing either is a planner bug, raised as `UnsafePathError`."""
+    prisms = obstacles.prisms
+    report = verify_path(samples, prisms, vertical_ends=vehicle.vertical_takeoff, volumes=volumes)
     broken = violations(report, vehicle, params)
+    broken += fcl_violations(samples, prisms, params.safety_distance_m, volumes)
     if broken:
         raise UnsafePathError("planned path failed verification: " + "; ".join(broken))
     length = path_length_m(samples)

@@ -13,8 +13,9 @@
       obstacle rather than into it), sampled at the requested step, and checks the samples
       against the envelopes again; where the rounding still touches one, the next attempt
       searches with a wider margin.
-3. Verify the sampled path with the independent verifier against the real prisms; a path that
-   fails it is a bug and raises `UnsafePathError`, it is never returned.
+3. Verify the sampled path with both independent checks (`core.verify`, shapely distances, and
+   `core.verify_fcl`, FCL swept capsules) against the real prisms and the restriction volumes;
+   a path that fails either is a bug and raises `UnsafePathError`, it is never returned.
 4. Where every attempt failed, say why: blocked en route, or, for a fixed-wing vehicle, no room
    to climb out of the start or to glide in to the goal (`core.leg.ends`), so that an operator
    knows to move the pad.
@@ -42,6 +43,7 @@ from core.model import (
     Decision,
     DecisionAction,
     FailureReason,
+    KeepOutVolume,
     LegFailure,
     LegResult,
     PlanningParams,
@@ -60,6 +62,7 @@ def plan_leg(
     *,
     strategy: Strategy = Strategy.ENERGY,
     keep_out: Sequence[KeepOut] = (),
+    volumes: Sequence[KeepOutVolume] = (),
 ) -> LegResult | LegFailure:
     """Plan a leg from `start` to `goal` ((x, y, z) local metres, z above the ground) within
     `params.time_budget_s`.
@@ -72,10 +75,11 @@ def plan_leg(
 
     `keep_out` is airspace to keep out of besides the buildings (`core.airspace.checker.
     KeepOut`: restriction volumes active while the leg is flown, the outside of the city's
-    coverage); every attempt's checker holds it. Independent verification covers the
-    buildings only.
+    coverage); every attempt's checker holds it. `volumes` are the same restriction volumes in
+    the planner-independent form (`KeepOutVolume`) that both independent checks (`core.verify`
+    and `core.verify_fcl`) judge the returned path against, with the buildings.
     """
-    leg = _request(start, goal, obstacles, vehicle, params, payload_kg, strategy, keep_out)
+    leg = _request(start, goal, obstacles, vehicle, params, payload_kg, strategy, keep_out, volumes)
     refusal = _refusal(leg)
     if refusal is not None:
         return refusal
@@ -101,6 +105,7 @@ def _request(
     payload_kg: float,
     strategy: Strategy | str,
     keep_out: Sequence[KeepOut],
+    volumes: Sequence[KeepOutVolume] = (),
 ) -> LegRequest:
     """The checked request, with its deadline (the budget starts now)."""
     deadline = time.monotonic() + params.time_budget_s
@@ -126,6 +131,7 @@ def _request(
         chosen,
         deadline,
         tuple(keep_out),
+        tuple(volumes),
     )
 
 
@@ -165,4 +171,5 @@ def _coinciding(leg: LegRequest) -> LegResult:
         leg.vehicle,
         leg.params,
         leg.payload_kg,
+        volumes=leg.volumes,
     )

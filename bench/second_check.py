@@ -1,0 +1,128 @@
+"""Benchmark: the cost per leg of the two independent checks on Tokyo Marunouchi legs.
+
+    python -m bench.second_check [--legs 40] [--seed 7] [--repeats 3]
+
+Plans legs between seeded random street points of the PLATEAU Marunouchi buildings
+(../shared/data; the benchmark skips, exit 0, without them), then times, on every planned
+leg's samples, the shapely verifier (`core.verify.verify_path`) and the FCL check
+(`core.verify_fcl.fcl_check`), each the best of `--repeats` runs, and prints the medians per
+leg, their ratio, and the one-off cost of building the city's FCL scene. Both checks must pass
+every leg (the planner already ran them; a disagreement is printed and fails the run).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import statistics
+import sys
+import time
+
+import numpy as np
+import shapely
+
+from bench.sensitivity import DATA, load_marunouchi
+from core.airspace.obstacles import ObstacleIndex
+from core.leg.planner import plan_leg
+from core.model import Building, LegResult, PlanningParams, Vehicle
+from core.verify import verify_path
+from core.verify_fcl import FclScene, fcl_check, fcl_scene_for
+
+HALF_SIDE_M = 500.0
+"""Leg ends lie in a square of this half side about the data's centre."""
+MIN_LEG_M = 200.0
+STREET_CLEARANCE_M = 12.0
+
+
+def street_points(buildings: list[Building], count: int, seed: int) -> list[tuple[float, float]]:
+    """Seeded random points at least `STREET_CLEARANCE_M` from every footprint."""
+    tree = shapely.STRtree([b.footprint for b in buildings])
+    rng = np.random.default_rng(seed)
+    points: list[tuple[float, float]] = []
+    while len(points) < count:
+        x, y = (float(v) for v in rng.uniform(-HALF_SIDE_M, HALF_SIDE_M, size=2))
+        near = tree.query(shapely.Point(x, y), predicate="dwithin", distance=STREET_CLEARANCE_M)
+        if not len(near):
+            points.append((x, y))
+    return points
+
+
+def best_ms(run: object, repeats: int) -> float:
+    """The best of `repeats` timings of `run()` in milliseconds."""
+    assert callable(run)
+    timings = []
+    for _ in range(repeats):
+        began = time.perf_counter()
+        run()
+        timings.append(1000.0 * (time.perf_counter() - began))
+    return min(timings)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--legs", type=int, default=40)
+    parser.add_argument("--seed", type=int, default=7)
+    parser.add_argument("--repeats", type=int, default=3)
+    args = parser.parse_args(argv)
+    if not DATA.exists():
+        print(f"skipped: {DATA} is not there")
+        return 0
+    buildings = load_marunouchi()
+    index = ObstacleIndex(buildings)
+    vehicle, params = Vehicle(), PlanningParams(time_budget_s=10.0)
+    began = time.perf_counter()
+    FclScene(buildings)
+    scene_s = time.perf_counter() - began
+    pieces = len(fcl_scene_for(index.prisms))
+    print(
+        f"Marunouchi: {len(buildings)} buildings, {pieces} convex pieces; "
+        f"FCL scene built once in {scene_s:.2f} s"
+    )
+
+    ends = street_points(buildings, 4 * args.legs, args.seed)
+    legs: list[LegResult] = []
+    for a, b in zip(ends[0::2], ends[1::2], strict=True):
+        if len(legs) == args.legs:
+            break
+        if math.dist(a, b) < MIN_LEG_M:
+            continue
+        result = plan_leg((*a, 0.0), (*b, 0.0), index, vehicle, params)
+        if isinstance(result, LegResult):
+            legs.append(result)
+
+    r = params.safety_distance_m
+    shapely_ms, fcl_ms, samples, lengths = [], [], [], []
+    disagreements = 0
+    for leg in legs:
+        report = verify_path(leg.samples, index.prisms, vertical_ends=True)
+        clear = fcl_check(leg.samples, index.prisms, r).clear
+        disagreements += (report.min_clearance_m >= r) != clear
+        shapely_ms.append(
+            best_ms(
+                lambda leg=leg: verify_path(leg.samples, index.prisms, vertical_ends=True),
+                args.repeats,
+            )
+        )
+        fcl_ms.append(
+            best_ms(lambda leg=leg: fcl_check(leg.samples, index.prisms, r), args.repeats)
+        )
+        samples.append(len(leg.samples))
+        lengths.append(leg.length_m)
+    if not legs:
+        print("no leg planned")
+        return 1
+    shapely_median = statistics.median(shapely_ms)
+    fcl_median = statistics.median(fcl_ms)
+    print(
+        f"{len(legs)} legs, median {statistics.median(lengths):.0f} m and "
+        f"{statistics.median(samples):.0f} samples"
+    )
+    print(f"shapely verify_path: median {shapely_median:.2f} ms per leg")
+    print(f"FCL check:           median {fcl_median:.2f} ms per leg")
+    print(f"FCL / shapely:       {fcl_median / shapely_median:.2f}")
+    print(f"disagreements: {disagreements}")
+    return 1 if disagreements else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
