@@ -6,7 +6,9 @@ Plans legs between seeded random street points of the PLATEAU Marunouchi buildin
 (../shared/data; the benchmark skips, exit 0, without them), then times, on every planned
 leg's samples, the shapely verifier (`core.verify.verify_path`) and the FCL check
 (`core.verify_fcl.fcl_check`), each the best of `--repeats` runs, and prints the medians per
-leg, their ratio, and the one-off cost of building the city's FCL scene. Both checks must pass
+leg and their ratio; also the one-off costs of the FCL scene: its boxes (made with the city's
+index), the first check of each leg on a fresh scene (which builds the convex pieces of the
+buildings near it) and, for comparison, all of the city's pieces at once. Both checks must pass
 every leg (the planner already ran them; a disagreement is printed and fails the run).
 """
 
@@ -72,11 +74,14 @@ def main(argv: list[str] | None = None) -> int:
     vehicle, params = Vehicle(), PlanningParams(time_budget_s=10.0)
     began = time.perf_counter()
     FclScene(buildings)
-    scene_s = time.perf_counter() - began
-    pieces = len(fcl_scene_for(index.prisms))
+    boxes_s = time.perf_counter() - began
+    everything = FclScene(buildings)
+    began = time.perf_counter()
+    everything.build_all()
+    all_pieces_s = time.perf_counter() - began
     print(
-        f"Marunouchi: {len(buildings)} buildings, {pieces} convex pieces; "
-        f"FCL scene built once in {scene_s:.2f} s"
+        f"Marunouchi: {len(buildings)} buildings; FCL scene: boxes in {boxes_s:.2f} s, all "
+        f"{len(everything)} convex pieces would take {all_pieces_s:.2f} s"
     )
 
     ends = street_points(buildings, 4 * args.legs, args.seed)
@@ -91,6 +96,8 @@ def main(argv: list[str] | None = None) -> int:
             legs.append(result)
 
     r = params.safety_distance_m
+    fresh = ObstacleIndex(buildings)
+    cold_ms = [best_ms(lambda leg=leg: fcl_check(leg.samples, fresh.prisms, r), 1) for leg in legs]
     shapely_ms, fcl_ms, samples, lengths = [], [], [], []
     disagreements = 0
     for leg in legs:
@@ -120,6 +127,11 @@ def main(argv: list[str] | None = None) -> int:
     print(f"shapely verify_path: median {shapely_median:.2f} ms per leg")
     print(f"FCL check:           median {fcl_median:.2f} ms per leg")
     print(f"FCL / shapely:       {fcl_median / shapely_median:.2f}")
+    print(
+        f"FCL first check of each leg on a fresh scene (building its pieces near the leg): "
+        f"median {statistics.median(cold_ms):.2f} ms; "
+        f"{len(fcl_scene_for(fresh.prisms))} pieces built for {len(legs)} legs"
+    )
     print(f"disagreements: {disagreements}")
     return 1 if disagreements else 0
 

@@ -27,14 +27,19 @@ merged segment, and the capsule's radius is r less `CONTACT_TOLERANCE_M` (so tha
 touching the tube's boundary exactly, which the shapely verifier passes, is not a contact for
 FCL's tolerances); both tolerances are micrometres, far below the planner's margins.
 
-The buildings' pieces sit in one `DynamicAABBTreeCollisionManager` per `PrismSet`, built on
-first use and kept (`fcl_scene_for`); its queries run under a lock, as FCL managers are not made
-to be shared by threads. The capsules and the volumes (which change leg by leg with the time
-they are active) go in managers of their own, made per call.
+A city's scene (`FclScene`, one per `PrismSet`, made on first use and kept: `fcl_scene_for`)
+works in two FCL stages, each a `DynamicAABBTreeCollisionManager` broad phase and FCL's narrow
+phase: an `fcl.Box` round each building (9,213 in Marunouchi, made in a fraction of a second),
+then the convex pieces of just the buildings whose box the path's capsules meet, built on first
+need and kept (a city's 46,000 pieces would take seconds to make up front, most never near a
+path). Its queries run under a lock, as FCL managers are not made to be shared by threads. The
+capsules and the volumes (which change leg by leg with the time they are active) go in
+managers of their own, made per call.
 """
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 import threading
@@ -45,19 +50,23 @@ from dataclasses import dataclass
 import fcl
 import numpy as np
 import shapely
+from numpy.typing import NDArray
 from shapely.geometry import MultiPolygon, Polygon
 
 from core.model import MAX_ALTITUDE_M, Building, FloatArray, KeepOutVolume
 from core.verify import PrismSet
+
+IntArray = NDArray[np.int64]
 
 CEILING_CAP_M = 4.0 * MAX_ALTITUDE_M
 """An unlimited ceiling becomes this finite altitude (m): FCL has no unbounded convex shape,
 and no tube of a leg (at most `MAX_ALTITUDE_M` plus a safety distance of at most 100 m) reaches
 it."""
 
-GROUND_FLOOR_M = -CEILING_CAP_M
-"""Where a prism standing on the ground starts (m): below any sample, so that, as for the
-shapely verifier, nothing under the ground is free."""
+GROUND_FLOOR_M = -200.0
+"""Where a prism standing on the ground starts (m): below the tube of any path that stays
+above the ground (a safety distance is at most 100 m), so that, as for the shapely verifier,
+nothing under the ground is free."""
 
 CONTACT_TOLERANCE_M = 1e-6
 """The capsules' radius is the safety distance less this, for FCL's numerical tolerance."""
@@ -86,29 +95,66 @@ class FclReport:
 
 
 class FclScene:
-    """The buildings of one set as FCL convex pieces in an AABB-tree broad phase: built once,
-    queried under a lock (an FCL manager is not made to be shared by threads)."""
+    """The buildings of one set for FCL, in two stages, each an AABB-tree broad phase and
+    FCL's narrow phase: a box round each building (cheap to make for a whole city), then the
+    solid convex pieces of the buildings whose box a path meets, built on first need and kept.
+    Queried under a lock (an FCL manager is not made to be shared by threads)."""
 
     def __init__(self, buildings: Sequence[Building]) -> None:
-        self._objects, self._owner = _collision_objects(
-            [b.footprint for b in buildings],
-            [b.min_height_m for b in buildings],
-            [b.height_m for b in buildings],
-            [b.id for b in buildings],
-        )
-        self._manager = _manager(self._objects)
+        self._buildings = tuple(buildings)
+        self._box_owner: dict[int, int] = {}
+        boxes = []
+        for k, building in enumerate(self._buildings):
+            low, high = _vertical_extent(building.min_height_m, building.height_m)
+            min_x, min_y, max_x, max_y = building.footprint.bounds
+            geometry = fcl.Box(max_x - min_x, max_y - min_y, high - low)
+            centre = np.array([0.5 * (min_x + max_x), 0.5 * (min_y + max_y), 0.5 * (low + high)])
+            boxes.append(fcl.CollisionObject(geometry, fcl.Transform(centre)))
+            self._box_owner[id(geometry)] = k
+        self._box_objects = boxes
+        self._boxes = _manager(boxes)
+        self._pieces: dict[int, list[fcl.CollisionObject]] = {}
+        self._piece_owner: dict[int, str] = {}
         self._lock = threading.Lock()
 
     def __len__(self) -> int:
-        """The number of convex pieces."""
-        return len(self._objects)
+        """The number of convex pieces built so far."""
+        return sum(len(pieces) for pieces in self._pieces.values())
 
     def contact(self, capsules: fcl.DynamicAABBTreeCollisionManager) -> str | None:
         """The id of a building one of `capsules` meets, or None."""
-        if not self._objects:
+        if not self._buildings:
             return None
         with self._lock:
-            return _contact(self._manager, capsules, self._owner)
+            touching = _Touching(self._box_owner)
+            self._boxes.collide(capsules, touching.data, touching)
+            if not touching.found:
+                return None
+            self._build(sorted(touching.found - self._pieces.keys()))
+            near = [piece for k in sorted(touching.found) for piece in self._pieces[k]]
+            return _contact(_manager(near), capsules, self._piece_owner)
+
+    def build_all(self) -> None:
+        """Build every building's pieces now (a benchmark's or a warm-up's choice)."""
+        with self._lock:
+            self._build([k for k in range(len(self._buildings)) if k not in self._pieces])
+
+    def _build(self, indices: list[int]) -> None:
+        """The convex pieces of the buildings at `indices`."""
+        if not indices:
+            return
+        chosen = [self._buildings[k] for k in indices]
+        pieces = _prism_pieces(
+            [b.footprint for b in chosen],
+            [b.min_height_m for b in chosen],
+            [b.height_m for b in chosen],
+        )
+        for k in indices:
+            self._pieces[k] = []
+        for position, geometry, piece in pieces:
+            k = indices[position]
+            self._pieces[k].append(piece)
+            self._piece_owner[id(geometry)] = self._buildings[k].id
 
 
 _SCENES: weakref.WeakKeyDictionary[PrismSet, FclScene] = weakref.WeakKeyDictionary()
@@ -147,13 +193,13 @@ def fcl_check(
     if hit is not None:
         return FclReport(hit)
     if volumes:
-        objects, owner = _collision_objects(
+        pieces = _prism_pieces(
             [v.footprint for v in volumes],
             [v.floor_m for v in volumes],
             [v.ceiling_m for v in volumes],
-            [v.id for v in volumes],
         )
-        hit = _contact(_manager(objects), capsules, owner)
+        owner = {id(geometry): volumes[k].id for k, geometry, _piece in pieces}
+        hit = _contact(_manager([piece for _k, _g, piece in pieces]), capsules, owner)
         if hit is not None:
             return FclReport(hit, is_volume=True)
     return FclReport(None)
@@ -236,6 +282,26 @@ def _manager(objects: list[fcl.CollisionObject]) -> fcl.DynamicAABBTreeCollision
     return manager
 
 
+class _Touching:
+    """A broad-phase callback that runs the narrow phase, with contacts, on every candidate
+    pair and collects the boxes met (by the index their geometry maps to)."""
+
+    def __init__(self, owner: dict[int, int]) -> None:
+        self.owner = owner
+        self.found: set[int] = set()
+        self.data = fcl.CollisionData(fcl.CollisionRequest(num_max_contacts=1, enable_contact=True))
+
+    def __call__(self, o1: fcl.CollisionObject, o2: fcl.CollisionObject, _data: object) -> bool:
+        result = fcl.CollisionResult()
+        fcl.collide(o1, o2, self.data.request, result)
+        for contact in result.contacts:
+            for geometry in (contact.o1, contact.o2):
+                k = self.owner.get(id(geometry))
+                if k is not None:
+                    self.found.add(k)
+        return False
+
+
 class _FirstContact:
     """A broad-phase callback that runs the narrow phase on each candidate pair and stops at
     the first collision."""
@@ -273,74 +339,37 @@ def _contact(
     return "?"
 
 
-def _convex_pieces(footprint: Polygon | MultiPolygon) -> list[FloatArray]:
-    """The footprint as convex polygons whose union it is, each as a (k, 2) counter-clockwise
-    vertex array without the closing vertex: a convex polygon without holes as itself, any
-    other as its constrained Delaunay triangles merged into convex pieces."""
-    polygons = list(footprint.geoms) if isinstance(footprint, MultiPolygon) else [footprint]
-    pieces: list[FloatArray] = []
-    for polygon in polygons:
-        hull_area = float(polygon.convex_hull.area)
-        convex = not polygon.interiors and hull_area - float(polygon.area) <= (
-            _CONVEX_AREA_SLACK * max(hull_area, 1.0)
-        )
-        if convex:
-            ring = shapely.geometry.polygon.orient(polygon, 1.0).exterior
-            pieces.append(np.asarray(ring.coords, dtype=float)[:-1, :2])
-        else:
-            pieces.extend(np.asarray(piece, dtype=float) for piece in _merged_triangles(polygon))
-    return pieces
-
-
-Vertex = tuple[float, float]
-
-
-def _merged_triangles(polygon: Polygon) -> list[list[Vertex]]:
-    """Hertel-Mehlhorn: the constrained Delaunay triangulation of `polygon` (holes honoured,
-    no new vertices), then every diagonal removed whose two pieces make a convex one. The
-    pieces tile the polygon exactly, and are at most four times as many as the fewest
-    convex pieces that do."""
-    triangulation = shapely.constrained_delaunay_triangles(polygon)
-    pieces: dict[int, list[Vertex]] = {}
-    for key, triangle in enumerate(shapely.get_parts(triangulation)):
-        if triangle.area > 0.0:
-            ring = shapely.geometry.polygon.orient(triangle, 1.0).exterior.coords[:-1]
-            pieces[key] = [(float(x), float(y)) for x, y in ring]
-    owner: dict[tuple[Vertex, Vertex], int] = {}
-    for key, ring in pieces.items():
-        for u, v in zip(ring, ring[1:] + ring[:1], strict=True):
-            owner[(u, v)] = key
-    for (u, v), first in list(owner.items()):
-        second = owner.get((v, u))
-        if second is None or owner.get((u, v)) != first or first == second:
-            continue
-        merged = _joined(pieces[first], pieces[second], u, v)
-        if merged is None:
-            continue
-        del pieces[second]
-        pieces[first] = merged
-        for a, b in zip(merged, merged[1:] + merged[:1], strict=True):
-            owner[(a, b)] = first
-        owner.pop((u, v), None)
-        owner.pop((v, u), None)
-    return list(pieces.values())
-
-
-def _joined(first: list[Vertex], second: list[Vertex], u: Vertex, v: Vertex) -> list[Vertex] | None:
-    """The union of two counter-clockwise convex pieces sharing the edge u-v (u to v in
-    `first`), when it is convex; else None."""
-    i, j = first.index(v), second.index(u)
-    # first from v round to u, then second from u round to v, ends not repeated.
-    ring = first[i:] + first[:i]
-    other = second[j:] + second[:j]
-    merged = ring + other[1:-1]
-    n = len(merged)
-    for corner in (0, len(ring) - 1):
-        a, b, c = merged[corner - 1], merged[corner], merged[(corner + 1) % n]
-        cross = (b[0] - a[0]) * (c[1] - b[1]) - (b[1] - a[1]) * (c[0] - b[0])
-        if cross < 0.0:
-            return None
-    return merged
+def _convex_pieces(
+    footprints: Sequence[Polygon | MultiPolygon],
+) -> tuple[list[FloatArray], IntArray]:
+    """Every footprint as convex polygons whose union it is, each a (k, 2) counter-clockwise
+    vertex array without the closing vertex, and the footprint each belongs to: a convex
+    polygon without holes as itself, any other as its constrained Delaunay triangles (holes
+    honoured, no new vertices). Vectorised over the whole city."""
+    array = np.empty(len(footprints), dtype=object)
+    array[:] = list(footprints)
+    polygons, owner = shapely.get_parts(array, return_index=True)
+    hull_area = shapely.area(shapely.convex_hull(polygons))
+    convex = (shapely.get_num_interior_rings(polygons) == 0) & (
+        hull_area - shapely.area(polygons) <= _CONVEX_AREA_SLACK * np.maximum(hull_area, 1.0)
+    )
+    rings = shapely.get_exterior_ring(shapely.orient_polygons(polygons[convex]))
+    coordinates, ring = shapely.get_coordinates(rings, return_index=True)
+    ends = np.cumsum(np.bincount(ring, minlength=len(rings)))
+    pieces = [
+        coordinates[start : end - 1]
+        for start, end in zip(ends - np.diff(ends, prepend=0), ends, strict=True)
+    ]
+    triangulations = shapely.constrained_delaunay_triangles(polygons[~convex])
+    triangles, triangulation = shapely.get_parts(triangulations, return_index=True)
+    corners = shapely.get_coordinates(triangles).reshape(-1, 4, 2)[:, :3]
+    edge_a, edge_b = corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]
+    twice_area = edge_a[:, 0] * edge_b[:, 1] - edge_a[:, 1] * edge_b[:, 0]
+    corners[twice_area < 0] = corners[twice_area < 0][:, ::-1]
+    solid = twice_area != 0.0
+    pieces += list(corners[solid])
+    owners = np.concatenate((owner[convex], owner[~convex][triangulation[solid]]))
+    return pieces, owners
 
 
 def _prism_geometry(
@@ -349,35 +378,47 @@ def _prism_geometry(
     """A solid convex prism over a convex counter-clockwise outline, from `floor_m` to `top_m`:
     its vertices about its own centre (GJK is better conditioned near the origin) and the
     transform placing it."""
-    centre = np.array([*outline.mean(axis=0), 0.5 * (floor_m + top_m)])
     n = len(outline)
-    local = outline - centre[:2]
+    centre_xy = outline.mean(axis=0)
+    centre = np.array([centre_xy[0], centre_xy[1], 0.5 * (floor_m + top_m)])
     half = 0.5 * (top_m - floor_m)
-    vertices = np.vstack(
-        (np.column_stack((local, np.full(n, -half))), np.column_stack((local, np.full(n, half))))
-    )
+    vertices = np.empty((2 * n, 3))
+    vertices[:n, :2] = outline - centre_xy
+    vertices[n:, :2] = vertices[:n, :2]
+    vertices[:n, 2], vertices[n:, 2] = -half, half
+    return fcl.Convex(vertices, n + 2, _prism_faces(n)), fcl.Transform(centre)
+
+
+@functools.cache
+def _prism_faces(n: int) -> tuple[int, ...]:
+    """FCL's face list of a prism over n vertices (bottom 0..n-1, top n..2n-1): the bottom and
+    the top, then n side quads, each counter-clockwise seen from outside."""
     faces: list[int] = [n, *range(n - 1, -1, -1), n, *range(n, 2 * n)]
     for i in range(n):
         j = (i + 1) % n
         faces += [4, i, j, n + j, n + i]
-    return fcl.Convex(vertices, n + 2, faces), fcl.Transform(centre)
+    return tuple(faces)
 
 
-def _collision_objects(
+def _vertical_extent(floor_m: float, top_m: float) -> tuple[float, float]:
+    """A prism's floor and top for FCL: a prism on the ground reaches `GROUND_FLOOR_M`, an
+    unlimited ceiling is capped at `CEILING_CAP_M`."""
+    return (floor_m if floor_m > 0 else GROUND_FLOOR_M), min(top_m, CEILING_CAP_M)
+
+
+def _prism_pieces(
     footprints: Sequence[Polygon | MultiPolygon],
     floors_m: Sequence[float],
     tops_m: Sequence[float],
-    ids: Sequence[str],
-) -> tuple[list[fcl.CollisionObject], dict[int, str]]:
-    """Collision objects for prisms, and the obstacle id of each object's geometry, keyed by
-    the geometry's `id()` (FCL's contacts name geometries; the objects keep them alive)."""
-    objects: list[fcl.CollisionObject] = []
-    owner: dict[int, str] = {}
-    for footprint, floor, top, obstacle_id in zip(footprints, floors_m, tops_m, ids, strict=True):
-        low = floor if floor > 0 else GROUND_FLOOR_M
-        high = min(top, CEILING_CAP_M)
-        for outline in _convex_pieces(footprint):
-            geometry, transform = _prism_geometry(outline, low, high)
-            objects.append(fcl.CollisionObject(geometry, transform))
-            owner[id(geometry)] = obstacle_id
-    return objects, owner
+) -> list[tuple[int, fcl.Convex, fcl.CollisionObject]]:
+    """The solid convex pieces of prisms: (which prism, its geometry, the collision object).
+    The geometry names the piece in FCL's contacts (by `id()`; the object keeps it alive)."""
+    if not len(footprints):
+        return []
+    extents = [_vertical_extent(f, t) for f, t in zip(floors_m, tops_m, strict=True)]
+    outlines, owners = _convex_pieces(footprints)
+    pieces = []
+    for outline, k in zip(outlines, owners.tolist(), strict=True):
+        geometry, transform = _prism_geometry(outline, *extents[k])
+        pieces.append((k, geometry, fcl.CollisionObject(geometry, transform)))
+    return pieces

@@ -302,9 +302,9 @@ class BuildingService:
         if not self.resources.settings.warm_index_on_upload:
             return
         buildings = [
-            Building(footprint=footprint, height_m=height, id=building_id)
-            for footprint, height, building_id in zip(
-                footprints, parsed.heights_m, parsed.ids, strict=True
+            Building(footprint=footprint, height_m=height, id=building_id, min_height_m=floor)
+            for footprint, height, building_id, floor in zip(
+                footprints, parsed.heights_m, parsed.ids, parsed.min_heights_m, strict=True
             )
         ]
         projection = projection_of(city)
@@ -412,7 +412,7 @@ class BuildingService:
             raise VersionPruned(city_id, version)
         geometries = shapely.from_wkb([row[2] for row in rows])
         return [
-            Building(footprint=geometry, height_m=row[1], id=row[0])
+            Building(footprint=geometry, height_m=row[1], id=row[0], min_height_m=row[3])
             for geometry, row in zip(geometries, rows, strict=True)
         ]
 
@@ -427,11 +427,18 @@ def _rows(version_id: int, parsed: ParsedBuildings, footprints: np.ndarray) -> l
             "building_id": building_id,
             "height_m": height,
             "height_source": source,
+            "min_height_m": min_height,
             "geometry_wkb": geometry_wkb[position],
             "footprint_wkb": footprint_wkb[position],
         }
-        for position, (building_id, height, source) in enumerate(
-            zip(parsed.ids, parsed.heights_m, parsed.height_sources, strict=True)
+        for position, (building_id, height, source, min_height) in enumerate(
+            zip(
+                parsed.ids,
+                parsed.heights_m,
+                parsed.height_sources,
+                parsed.min_heights_m,
+                strict=True,
+            )
         )
     ]
 
@@ -446,7 +453,9 @@ def _building_features(
 ) -> list[Feature]:
     """A page of buildings, each with every envelope the planner keeps clear of at
     `safety_distance_m`: one, or several for a long or bent footprint it splits."""
-    buildings = [Building(shapely.from_wkb(row[5]), row[2], row[1]) for row in rows]
+    buildings = [
+        Building(shapely.from_wkb(row[5]), row[2], row[1], min_height_m=row[6]) for row in rows
+    ]
     envelopes = building_envelopes(buildings, safety_distance_m)
     return [
         _building_feature(row, parts, projection)
@@ -457,7 +466,7 @@ def _building_features(
 def _building_feature(
     row: Any, envelopes: tuple[Envelope, ...], projection: LocalProjection
 ) -> Feature:
-    _, building_id, height_m, source, geometry_wkb, _ = row
+    _, building_id, height_m, source, geometry_wkb, _, min_height_m = row
     lon, lat = projection.to_wgs84(
         np.array([e.center_x_m for e in envelopes]), np.array([e.center_y_m for e in envelopes])
     )
@@ -469,6 +478,7 @@ def _building_feature(
             "id": building_id,
             "height_m": height_m,
             "height_source": source,
+            "min_height_m": min_height_m,
             "envelopes": [
                 {
                     "center": [

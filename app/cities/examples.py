@@ -99,6 +99,7 @@ BUILDING_COLLECTION: dict[str, Any] = {
                 "id": "block-0-0",
                 "height_m": 10.0,
                 "height_source": "property",
+                "min_height_m": 0.0,
                 "envelopes": [
                     {
                         "center": [24.93434714, 60.16828436],

@@ -10,6 +10,10 @@ Heights: the operator's `height_property` (a positive number, or a numeric strin
 absent or null, `levels_property` times the storey height; else `default_height_m`; else the
 feature is invalid (`missing_height`). A present but unusable value is always an error, never
 replaced by the default, and a missing height is never taken as zero.
+
+Lower heights: the operator's `min_height_property` (OSM and PLATEAU `min_height`: bridges,
+overhangs, skywalks) is where a raised building starts, >= 0 and below its height; absent or
+null, it stands on the ground (0). A present but unusable value is `invalid_min_height`.
 """
 
 from __future__ import annotations
@@ -38,6 +42,7 @@ class HeightRule:
     storey_height_m: float
     default_height_m: float | None
     max_height_m: float
+    min_height_property: str = "min_height"
 
 
 @dataclass
@@ -48,6 +53,7 @@ class ParsedBuildings:
     ids: list[str] = field(default_factory=list)
     heights_m: list[float] = field(default_factory=list)
     height_sources: list[str] = field(default_factory=list)
+    min_heights_m: list[float] = field(default_factory=list)
     geometries: NDArray[np.object_] = field(default_factory=lambda: np.empty(0, dtype=object))
     errors: list[ErrorItem] = field(default_factory=list)
     repairs: list[FeatureRepair] = field(default_factory=list)
@@ -135,6 +141,25 @@ def building_height(properties: dict[str, Any], rule: HeightRule) -> tuple[float
     if height > rule.max_height_m:
         raise BadFeature("absurd_height", f"height {height:g} m exceeds {rule.max_height_m:g} m")
     return height, source
+
+
+def building_min_height(properties: dict[str, Any], rule: HeightRule, height_m: float) -> float:
+    """Where the building starts (m above the ground): `min_height_property`, 0 when absent
+    or null; `invalid_min_height` unless a decimal number >= 0 and below `height_m`."""
+    raw = properties.get(rule.min_height_property)
+    if raw is None:
+        return 0.0
+    what = rule.min_height_property
+    if isinstance(raw, str) and DECIMAL_TEXT.fullmatch(raw.strip()):
+        raw = float(raw)
+    if isinstance(raw, bool) or not isinstance(raw, (int, float)) or not math.isfinite(raw):
+        raise BadFeature("invalid_min_height", f"{what} must be a finite decimal number")
+    if not 0.0 <= raw < height_m:
+        raise BadFeature(
+            "invalid_min_height",
+            f"{what} must be >= 0 and below the height of {height_m:g} m, got {raw:g}",
+        )
+    return float(raw)
 
 
 def ring_positions(raw: Any) -> NDArray[np.float64]:
@@ -247,6 +272,7 @@ def parse_buildings(
                     "duplicate_id", f"id {building_id!r} is used by an earlier feature"
                 )
             height, source = building_height(properties, rule)
+            min_height = building_min_height(properties, rule, height)
             is_multi, parts = polygon_rings(feature.get("geometry"))
         except BadFeature as bad:
             parsed.errors.append(
@@ -259,6 +285,7 @@ def parse_buildings(
         parsed.ids.append(building_id)
         parsed.heights_m.append(height)
         parsed.height_sources.append(source)
+        parsed.min_heights_m.append(min_height)
     parsed.geometries = geometries.build()
     drop_invalid(parsed, *geometry_problems(parsed.geometries))
     return parsed
@@ -301,5 +328,6 @@ def drop_invalid(
     parsed.ids = [parsed.ids[i] for i in kept]
     parsed.heights_m = [parsed.heights_m[i] for i in kept]
     parsed.height_sources = [parsed.height_sources[i] for i in kept]
+    parsed.min_heights_m = [parsed.min_heights_m[i] for i in kept]
     parsed.geometries = parsed.geometries[kept]
     parsed.errors.sort(key=lambda item: item.index or 0)

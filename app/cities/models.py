@@ -71,5 +71,7 @@ class BuildingRecord(Base):
     building_id: Mapped[str] = mapped_column(String(200))
     height_m: Mapped[float] = mapped_column(Float)
     height_source: Mapped[str] = mapped_column(String(16))
+    min_height_m: Mapped[float] = mapped_column(Float, default=0.0, server_default="0")
+    """The lower height (m above the ground) of a raised building: free air under it."""
     geometry_wkb: Mapped[bytes] = mapped_column(LargeBinary)
     footprint_wkb: Mapped[bytes] = mapped_column(LargeBinary)

@@ -11,6 +11,7 @@ is read again here, as tolerantly as safety allows:
   out (the courtyard is taken as built); a polygon whose outer ring cannot be read is left out;
 - a building without a usable height gets the operator's `default_height_m`, else (and for an
   absurd height) it reaches the ceiling: `CEILING_HEIGHT_M`;
+- an unusable lower height (`min_height`) is taken as 0: the building stands on the ground;
 - an unusable or duplicate id is replaced by `feature-<index>`; `properties` that are not an
   object are ignored;
 - only what has no area is dropped (no polygon, unreadable coordinates, nothing left).
@@ -34,6 +35,7 @@ from app.cities.geojson_import import (
     HeightRule,
     ParsedBuildings,
     building_height,
+    building_min_height,
     feature_id,
     ring_positions,
 )
@@ -81,6 +83,7 @@ class _Salvage:
     height_m: float = 0.0
     height_source: str = ""
     geometry: Polygon | MultiPolygon | None = None
+    min_height_m: float = 0.0
     notes: list[tuple[str, str, RepairAction]] = field(default_factory=list)
     """(reason, message, action) of each change."""
 
@@ -103,13 +106,14 @@ def salvage_into(
         for s in dropped
     ]
     buildings = [
-        _Salvage(index, building_id, height, source, geometry)
-        for index, building_id, height, source, geometry in zip(
+        _Salvage(index, building_id, height, source, geometry, min_height_m=min_height)
+        for index, building_id, height, source, geometry, min_height in zip(
             parsed.feature_indices,
             parsed.ids,
             parsed.heights_m,
             parsed.height_sources,
             parsed.geometries.tolist(),
+            parsed.min_heights_m,
             strict=True,
         )
     ]
@@ -120,6 +124,7 @@ def salvage_into(
     parsed.ids = [b.building_id or "" for b in buildings]
     parsed.heights_m = [b.height_m for b in buildings]
     parsed.height_sources = [b.height_source for b in buildings]
+    parsed.min_heights_m = [b.min_height_m for b in buildings]
     geometries = np.empty(len(buildings), dtype=object)
     geometries[:] = [b.geometry for b in buildings]
     parsed.geometries = geometries
@@ -187,6 +192,7 @@ def _salvage(feature: Any, index: int, rule: HeightRule, id_property: str | None
         salvage.notes.append((bad.reason, f"{bad.message}: no area", RepairAction.DROPPED))
         return salvage
     salvage.height_m, salvage.height_source = _height(properties, rule, salvage)
+    salvage.min_height_m = _min_height(properties, rule, salvage)
     salvage.geometry = outline
     return salvage
 
@@ -219,6 +225,20 @@ def _height(properties: dict[str, Any], rule: HeightRule, salvage: _Salvage) -> 
             )
         )
         return CEILING_HEIGHT_M, CEILING_SOURCE
+
+
+def _min_height(properties: dict[str, Any], rule: HeightRule, salvage: _Salvage) -> float:
+    try:
+        return building_min_height(properties, rule, salvage.height_m)
+    except BadFeature as bad:
+        salvage.notes.append(
+            (
+                bad.reason,
+                f"{bad.message}: taken as standing on the ground (min_height_m 0)",
+                RepairAction.GROUND_MIN_HEIGHT,
+            )
+        )
+        return 0.0
 
 
 def _outline(geometry: Any, salvage: _Salvage) -> Polygon | MultiPolygon:

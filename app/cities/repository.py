@@ -101,10 +101,13 @@ class CityRepository:
             select(BuildingVersion.building_count).where(BuildingVersion.id == version_id)
         )
 
-    def footprints(self, version_id: int) -> Sequence[Row[str, float, bytes]]:
+    def footprints(self, version_id: int) -> Sequence[Row[str, float, bytes, float]]:
         return self.session.execute(
             select(
-                BuildingRecord.building_id, BuildingRecord.height_m, BuildingRecord.footprint_wkb
+                BuildingRecord.building_id,
+                BuildingRecord.height_m,
+                BuildingRecord.footprint_wkb,
+                BuildingRecord.min_height_m,
             )
             .where(BuildingRecord.version_id == version_id)
             .order_by(BuildingRecord.feature_index)
@@ -112,7 +115,7 @@ class CityRepository:
 
     def buildings_page(
         self, version_id: int, after_index: int, limit: int
-    ) -> Sequence[Row[int, str, float, str, bytes, bytes]]:
+    ) -> Sequence[Row[int, str, float, str, bytes, bytes, float]]:
         return self.session.execute(
             select(
                 BuildingRecord.feature_index,
@@ -121,6 +124,7 @@ class CityRepository:
                 BuildingRecord.height_source,
                 BuildingRecord.geometry_wkb,
                 BuildingRecord.footprint_wkb,
+                BuildingRecord.min_height_m,
             )
             .where(
                 BuildingRecord.version_id == version_id, BuildingRecord.feature_index > after_index

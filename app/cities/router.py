@@ -169,6 +169,17 @@ async def upload_buildings(
             description="Property holding the height in metres above the ground.",
         ),
     ] = "height",
+    min_height_property: Annotated[
+        str,
+        Query(
+            max_length=100,
+            description="Property holding where a raised building (a bridge, an overhang, a "
+            "skywalk) starts, in metres above the ground (OSM and PLATEAU `min_height`): >= 0 "
+            "and below its height, else `invalid_min_height` (on_invalid=skip: taken as 0, "
+            "`ground_min_height`). Absent: the building stands on the ground. Verification "
+            "takes the air under it as free; the planner still flies over or around it.",
+        ),
+    ] = "min_height",
     levels_property: Annotated[
         str,
         Query(
@@ -228,6 +239,7 @@ async def upload_buildings(
         settings.storey_height_m,
         default_height_m,
         settings.max_building_height_m,
+        min_height_property,
     )
     tags = parse_if_match(if_match)
     result = await run_in_threadpool(

@@ -78,6 +78,9 @@ class RepairAction(StrEnum):
     it is flown around, never over."""
     ID_REPLACED = "id_replaced"
     """An unusable or duplicate id replaced by `feature-<index>` (the stored id is `id`)."""
+    GROUND_MIN_HEIGHT = "ground_min_height"
+    """An unusable lower height (not a number, negative, or not below the height): taken as
+    standing on the ground (min_height_m 0), so nothing under it is taken as free air."""
     PROPERTIES_IGNORED = "properties_ignored"
     """`properties` was not an object; the feature was read without it."""
     KEPT = "kept"
@@ -133,14 +136,16 @@ class BuildingVersionOut(BaseModel):
 
 
 class BuildingCollection(BaseModel):
-    """One page of a city's current buildings. Each feature's properties hold `id`,
-    `height_m` (metres above the ground), `height_source` (property, levels, default, or
-    ceiling: unknown, stored as 10000 m by on_invalid=skip) and `envelopes`: every elliptic
-    cylinder the planner keeps clear of at `safety_distance_m` (one, or several for a long or
-    bent footprint it splits), each with `center` [lon, lat], local `center_x_m`/`center_y_m`,
-    `semi_major_m`, `semi_minor_m`, `angle_rad` counter-clockwise from east, `roof_m` and
-    `safety_distance_m`. (The single `envelope` of earlier versions was refitted around the
-    whole footprint and was not what the planner used for split buildings: it is gone.)"""
+    """One page of a city's current buildings. Each feature's properties hold `id`, `height_m`
+    (metres above the ground), `height_source` (property, levels, default, or ceiling: unknown,
+    stored as 10000 m by on_invalid=skip), `min_height_m` (where a raised building such as a bridge
+    starts, 0 on the ground; the planner still flies over or around it, never under, while
+    verification takes the air under it as free) and `envelopes`: every elliptic cylinder the
+    planner keeps clear of at `safety_distance_m` (one, or several for a long or bent footprint it
+    splits), each with `center` [lon, lat], local `center_x_m`/`center_y_m`, `semi_major_m`,
+    `semi_minor_m`, `angle_rad` counter-clockwise from east, `roof_m` and `safety_distance_m`. (The
+    single `envelope` of earlier versions was refitted around the whole footprint and was not what
+    the planner used for split buildings: it is gone.)"""
 
     model_config = ConfigDict(json_schema_extra={"examples": [BUILDING_COLLECTION]})
 

@@ -99,7 +99,8 @@ def test_a_concave_block_is_not_judged_by_its_hull() -> None:
     notch = _path((16, 16, 10), (40, 40, 10))
     assert fcl_check(notch, prisms, R).clear
     assert verify_path(notch, prisms, vertical_ends=False).min_clearance_m == pytest.approx(6.0)
-    assert len(_convex_pieces(L_SHAPE.footprint)) == 2
+    pieces, _owners = _convex_pieces([L_SHAPE.footprint])
+    assert len(pieces) == 4  # six vertices, four triangles
 
     outline = np.asarray(L_SHAPE.footprint.exterior.coords)[:-1]
     geometry, transform = _prism_geometry(outline, 0.0, 30.0)
