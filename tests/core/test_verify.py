@@ -12,7 +12,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from shapely import affinity
 
-from core.model import Building, ClearanceReport, PlanningParams, Vehicle
+from core.model import Building, ClearanceReport, KeepOutVolume, PlanningParams, Vehicle
 from core.verify import SEARCH_RADIUS_M, PrismSet, verify_path, violations
 
 BLOCK = Building(shapely.box(0, 0, 10, 10), 20.0, "block")
@@ -279,3 +279,97 @@ def test_a_vanishing_step_inside_a_building_is_not_clear() -> None:
     report = verify_path(samples, prisms, vertical_ends=True)
     assert report.min_clearance_m == 0.0
     assert report.nearest_building_id == "a"
+
+
+# --- raised buildings and keep-out volumes --------------------------------------------------
+
+BRIDGE = Building(shapely.box(0, 0, 10, 10), 20.0, "bridge", min_height_m=12.0)
+
+
+@pytest.mark.parametrize(
+    ("point", "expected"),
+    [
+        ((5, 5, 7), 5.0),  # under the floor
+        ((5, 5, 12), 0.0),  # on it
+        ((13, 5, 8), 5.0),  # diagonal to the floor's edge (3-4-5)
+        ((13, 5, 15), 3.0),  # beside the wall
+        ((5, 5, 26), 6.0),  # over the roof
+    ],
+)
+def test_a_raised_building_is_a_prism_from_its_floor(
+    point: tuple[float, float, float], expected: float
+) -> None:
+    report = verify_path(np.array([point], float), PrismSet([BRIDGE]), vertical_ends=True)
+    assert report.min_clearance_m == pytest.approx(expected, abs=1e-9)
+
+
+def test_a_climb_through_a_raised_building_is_caught_between_clear_samples() -> None:
+    """Samples 6 m under the floor and 6 m over the roof: the vertical step between them runs
+    through the building."""
+    assert _clearance([(5, 5, 6), (5, 5, 26)], BRIDGE) == 0.0
+
+
+def test_keep_out_volumes_are_measured_apart_and_kept_out_of_by_r() -> None:
+    volumes = [
+        KeepOutVolume(shapely.Point(100, 0).buffer(20, quad_segs=64), 30.0, math.inf, "tfr"),
+    ]
+    path = np.array([(60, 0, 26), (140, 0, 26)], float)
+    report = verify_path(path, PrismSet([BLOCK]), vertical_ends=False, volumes=volumes)
+    assert report.min_volume_clearance_m == pytest.approx(4.0, abs=1e-9)
+    assert report.nearest_volume_id == "tfr"
+    assert (report.min_clearance_m, report.nearest_building_id) == (SEARCH_RADIUS_M, None)
+    (broken,) = violations(report, Vehicle(), PlanningParams())
+    assert "keep-out volume 'tfr'" in broken
+    none = verify_path(path, PrismSet([BLOCK]), vertical_ends=False)
+    assert none.min_volume_clearance_m == math.inf and none.nearest_volume_id is None
+
+
+@st.composite
+def raised_scenes(draw: st.DrawFn) -> tuple[list[KeepOutVolume], np.ndarray]:
+    """Prisms with floors and ceilings (some unlimited) and a polyline among them."""
+    volumes = []
+    for k in range(draw(st.integers(1, 4))):
+        w, d = draw(st.floats(2, 30)), draw(st.floats(2, 30))
+        footprint = affinity.translate(
+            affinity.rotate(shapely.box(0, 0, w, d), draw(st.floats(0, 90)), origin="centroid"),
+            draw(st.floats(-40, 40)),
+            draw(st.floats(-40, 40)),
+        )
+        floor = draw(st.floats(0, 40))
+        ceiling = draw(st.sampled_from([math.inf, floor + draw(st.floats(1, 30))]))
+        volumes.append(KeepOutVolume(footprint, floor, ceiling, f"v{k}"))
+    vertices = draw(
+        st.lists(
+            st.tuples(st.floats(-60, 60), st.floats(-60, 60), st.floats(0, 70)),
+            min_size=1,
+            max_size=5,
+        )
+    )
+    return volumes, np.array(vertices, float)
+
+
+@settings(max_examples=60, deadline=None)
+@given(scene=raised_scenes())
+def test_floors_and_ceilings_match_brute_force(
+    scene: tuple[list[KeepOutVolume], np.ndarray],
+) -> None:
+    """The certified bound against prisms with floors: never above the 2 cm brute force, and
+    close to it."""
+    volumes, vertices = scene
+    report = verify_path(vertices, PrismSet(), vertical_ends=False, volumes=volumes)
+    pieces = [vertices[:1]]
+    for a, b in itertools.pairwise(vertices):
+        n = max(int(np.linalg.norm(b - a) / 0.02), 1)
+        pieces.append(a + np.linspace(0, 1, n + 1)[1:, None] * (b - a))
+    points = np.vstack(pieces)
+    best = SEARCH_RADIUS_M
+    for volume in volumes:
+        dh = shapely.distance(shapely.points(points[:, :2]), volume.footprint)
+        floor = volume.floor_m if volume.floor_m > 0 else -math.inf
+        dv = np.maximum.reduce(
+            [points[:, 2] - volume.ceiling_m, floor - points[:, 2], np.zeros(len(points))]
+        )
+        best = min(best, float(np.min(np.hypot(dh, dv))))
+    assert report.min_volume_clearance_m <= best + 1e-9
+    slack = 0.13 if best < 1.0 else 0.01 + 0.008 / best
+    assert report.min_volume_clearance_m >= best - slack
