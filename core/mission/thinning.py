@@ -7,8 +7,9 @@ always among them) so that what the autopilot flies is still safe:
 
 - **The waypoint polyline** passes the independent verifier (`core.verify.verify_path` and
   `violations`) against the real prisms at the full safety distance: clearance, pitch limits
-  and altitude. Curvature is not the planner's any more at a corner: the autopilot rounds it
-  (next point).
+  and altitude; and the second check (`core.verify_fcl`), as every path leaving the core
+  does. Curvature is not the planner's any more at a corner: the autopilot rounds it (next
+  point).
 - **Corner rounding.** At each interior waypoint w the autopilot is assumed to turn inside the
   triangle (p, w, q), p the point `c` before w on the incoming segment and q the point `c`
   after it on the outgoing one, with `c` the acceptance radius (or half the shorter adjacent
@@ -44,6 +45,7 @@ from scipy.spatial import cKDTree
 
 from core.model import FloatArray, PlanningParams, Vehicle
 from core.verify import VERTICAL_STEP_M, PrismSet, verify_path, violations
+from core.verify_fcl import fcl_check, fcl_violations
 
 DEVIATION_SPACING_M = 0.25
 """Spacing of the points on which deviation is measured; the bound adds half of it."""
@@ -304,7 +306,7 @@ class _Thinner:
 
     def _clear(self, polyline: FloatArray) -> bool:
         report = verify_path(polyline, self.prisms, vertical_ends=False)
-        return report.min_clearance_m >= self.r
+        return report.min_clearance_m >= self.r and fcl_check(polyline, self.prisms, self.r).clear
 
     def _split_point(self, lo: int, hi: int) -> int:
         """The sample between lo and hi farthest from their chord (the middle one when all
@@ -332,6 +334,8 @@ class _Thinner:
                 f"a rounded corner comes {rounded_report.min_clearance_m:.3f} m from building "
                 f"{rounded_report.nearest_building_id!r}"
             )
+        broken += fcl_violations(waypoints, self.prisms, self.r)
+        broken += fcl_violations(rounded, self.prisms, self.r)
         if broken:
             raise ThinningError("the waypoint mission failed verification: " + "; ".join(broken))
         return ThinnedLeg(
