@@ -27,7 +27,7 @@ from bench.sensitivity import DATA, load_marunouchi
 from core.airspace.obstacles import ObstacleIndex
 from core.leg.planner import plan_leg
 from core.model import Building, LegResult, PlanningParams, Vehicle
-from core.verify import verify_path
+from core.verify import PrismSet, verify_path
 from core.verify_fcl import FclScene, fcl_check, fcl_scene_for
 
 HALF_SIDE_M = 500.0
@@ -73,9 +73,9 @@ def main(argv: list[str] | None = None) -> int:
     index = ObstacleIndex(buildings)
     vehicle, params = Vehicle(), PlanningParams(time_budget_s=10.0)
     began = time.perf_counter()
-    FclScene(buildings)
+    FclScene(PrismSet(buildings))
     boxes_s = time.perf_counter() - began
-    everything = FclScene(buildings)
+    everything = FclScene(PrismSet(buildings))
     began = time.perf_counter()
     everything.build_all()
     all_pieces_s = time.perf_counter() - began

@@ -53,7 +53,7 @@ import shapely
 from numpy.typing import NDArray
 from shapely.geometry import MultiPolygon, Polygon
 
-from core.model import MAX_ALTITUDE_M, Building, FloatArray, KeepOutVolume
+from core.model import MAX_ALTITUDE_M, FloatArray, KeepOutVolume
 from core.verify import PrismSet
 
 IntArray = NDArray[np.int64]
@@ -95,18 +95,22 @@ class FclReport:
 
 
 class FclScene:
-    """The buildings of one set for FCL, in two stages, each an AABB-tree broad phase and
-    FCL's narrow phase: a box round each building (cheap to make for a whole city), then the
-    solid convex pieces of the buildings whose box a path meets, built on first need and kept.
-    Queried under a lock (an FCL manager is not made to be shared by threads)."""
+    """The prisms of one `PrismSet` (a city's buildings, with their floors) for FCL, in two
+    stages, each an AABB-tree broad phase and FCL's narrow phase: a box round each prism (cheap
+    to make for a whole city), then the solid convex pieces of the prisms whose box a path
+    meets, built on first need and kept. Queried under a lock (an FCL manager is not made to be
+    shared by threads). Only the set's footprints, floors, tops and ids are read: none of the
+    shapely verifier's geometry."""
 
-    def __init__(self, buildings: Sequence[Building]) -> None:
-        self._buildings = tuple(buildings)
+    def __init__(self, prisms: PrismSet) -> None:
+        self._footprints = prisms.footprints
+        self._floors_m = prisms.floors_m.tolist()
+        self._tops_m = prisms.heights_m.tolist()
+        self._ids = prisms.ids
         self._box_owner: dict[int, int] = {}
         boxes = []
-        for k, building in enumerate(self._buildings):
-            low, high = _vertical_extent(building.min_height_m, building.height_m)
-            min_x, min_y, max_x, max_y = building.footprint.bounds
+        for k, (min_x, min_y, max_x, max_y) in enumerate(prisms.bounds.tolist()):
+            low, high = _vertical_extent(self._floors_m[k], self._tops_m[k])
             geometry = fcl.Box(max_x - min_x, max_y - min_y, high - low)
             centre = np.array([0.5 * (min_x + max_x), 0.5 * (min_y + max_y), 0.5 * (low + high)])
             boxes.append(fcl.CollisionObject(geometry, fcl.Transform(centre)))
@@ -122,8 +126,8 @@ class FclScene:
         return sum(len(pieces) for pieces in self._pieces.values())
 
     def contact(self, capsules: fcl.DynamicAABBTreeCollisionManager) -> str | None:
-        """The id of a building one of `capsules` meets, or None."""
-        if not self._buildings:
+        """The id of a prism one of `capsules` meets, or None."""
+        if not self._ids:
             return None
         with self._lock:
             touching = _Touching(self._box_owner)
@@ -137,24 +141,23 @@ class FclScene:
     def build_all(self) -> None:
         """Build every building's pieces now (a benchmark's or a warm-up's choice)."""
         with self._lock:
-            self._build([k for k in range(len(self._buildings)) if k not in self._pieces])
+            self._build([k for k in range(len(self._ids)) if k not in self._pieces])
 
     def _build(self, indices: list[int]) -> None:
-        """The convex pieces of the buildings at `indices`."""
+        """The convex pieces of the prisms at `indices`."""
         if not indices:
             return
-        chosen = [self._buildings[k] for k in indices]
         pieces = _prism_pieces(
-            [b.footprint for b in chosen],
-            [b.min_height_m for b in chosen],
-            [b.height_m for b in chosen],
+            list(self._footprints[indices]),
+            [self._floors_m[k] for k in indices],
+            [self._tops_m[k] for k in indices],
         )
         for k in indices:
             self._pieces[k] = []
         for position, geometry, piece in pieces:
             k = indices[position]
             self._pieces[k].append(piece)
-            self._piece_owner[id(geometry)] = self._buildings[k].id
+            self._piece_owner[id(geometry)] = self._ids[k]
 
 
 _SCENES: weakref.WeakKeyDictionary[PrismSet, FclScene] = weakref.WeakKeyDictionary()
@@ -162,12 +165,12 @@ _SCENES_LOCK = threading.Lock()
 
 
 def fcl_scene_for(prisms: PrismSet) -> FclScene:
-    """The FCL scene of `prisms`' buildings, built on first use and kept as long as `prisms`
-    (an `ObstacleIndex` keeps its `PrismSet` for its life, so a city's scene is built once)."""
+    """The FCL scene of `prisms`, built on first use and kept as long as `prisms` (an
+    `ObstacleIndex` keeps its `PrismSet` for its life, so a city's scene is built once)."""
     with _SCENES_LOCK:
         scene = _SCENES.get(prisms)
         if scene is None:
-            scene = FclScene(prisms.buildings)
+            scene = FclScene(prisms)
             _SCENES[prisms] = scene
         return scene
 
