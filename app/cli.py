@@ -130,6 +130,9 @@ def import_city(
     height_property: Annotated[str, typer.Option(help="property holding the height (m)")] = (
         "height"
     ),
+    min_height_property: Annotated[
+        str, typer.Option(help="property holding where a raised building starts (m)")
+    ] = "min_height",
     levels_property: Annotated[str, typer.Option(help="storeys, when no height")] = (
         "building:levels"
     ),
@@ -166,6 +169,7 @@ def import_city(
             settings.storey_height_m,
             default_height_m,
             settings.max_building_height_m,
+            min_height_property,
         )
         storing = progress.add_task("validating and storing", total=1)
         try:

@@ -115,8 +115,8 @@ def test_a_concave_block_is_not_judged_by_its_hull() -> None:
 
 def test_capsules_catch_a_corner_cut_between_clear_samples() -> None:
     """Two samples 12 m from the block, the chord between them 2 m from its corner: balls at
-    the samples (the FCL check fed the samples only) miss it, the capsules and the shapely
-    verifier do not."""
+    the samples (the FCL check fed the samples only) miss it, and so does the shapely verifier
+    fed each sample alone; the capsules and the shapely verifier fed the path do not."""
     d = 10 + 2 / math.sqrt(2)  # the chord x + y = 20 + 2 sqrt(2) passes (10, 10) at 2 m
     path = _path((0, 2 * d - 0, 5), (2 * d, 0, 5))
     prisms = PrismSet([BLOCK])
@@ -124,6 +124,8 @@ def test_capsules_catch_a_corner_cut_between_clear_samples() -> None:
     spheres.registerObjects([fcl.CollisionObject(fcl.Sphere(R), fcl.Transform(p)) for p in path])
     spheres.setup()
     assert fcl_scene_for(prisms).contact(spheres) is None
+    alone = [verify_path(p[None, :], prisms, vertical_ends=False).min_clearance_m for p in path]
+    assert min(alone) > R
     assert fcl_check(path, prisms, R).obstacle_id == "block"
     assert verify_path(path, prisms, vertical_ends=False).min_clearance_m == pytest.approx(2.0)
 
