@@ -10,6 +10,11 @@ leg and their ratio; also the one-off costs of the FCL scene: its boxes (made wi
 index), the first check of each leg on a fresh scene (which builds the convex pieces of the
 buildings near it) and, for comparison, all of the city's pieces at once. Both checks must pass
 every leg (the planner already ran them; a disagreement is printed and fails the run).
+
+Then `--random` seeded random polylines among the same buildings (three vertices in the
+central square, 0-120 m up; most touch a building): the two checks must agree on every one
+whose shapely clearance is not within `BAND_M` of the safety distance (the shapely bound's
+slack), and the count of those near the boundary is printed.
 """
 
 from __future__ import annotations
@@ -33,6 +38,8 @@ from core.verify_fcl import FclScene, fcl_check, fcl_scene_for
 HALF_SIDE_M = 500.0
 """Leg ends lie in a square of this half side about the data's centre."""
 MIN_LEG_M = 200.0
+BAND_M = 0.05
+"""Paths whose shapely clearance lies within this of r are left out of the agreement count."""
 STREET_CLEARANCE_M = 12.0
 
 
@@ -65,6 +72,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--legs", type=int, default=40)
     parser.add_argument("--seed", type=int, default=7)
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--random", type=int, default=500)
     args = parser.parse_args(argv)
     if not DATA.exists():
         print(f"skipped: {DATA} is not there")
@@ -132,8 +140,32 @@ def main(argv: list[str] | None = None) -> int:
         f"median {statistics.median(cold_ms):.2f} ms; "
         f"{len(fcl_scene_for(fresh.prisms))} pieces built for {len(legs)} legs"
     )
-    print(f"disagreements: {disagreements}")
+    print(f"disagreements on planned legs: {disagreements}")
+    disagreements += random_agreement(index, r, args.random, args.seed)
     return 1 if disagreements else 0
+
+
+def random_agreement(index: ObstacleIndex, r: float, count: int, seed: int) -> int:
+    """The disagreements of the two checks on `count` random polylines (see the docstring)."""
+    rng = np.random.default_rng(seed + 1)
+    clear = blocked = near = disagreements = 0
+    for _ in range(count):
+        start = rng.uniform([-HALF_SIDE_M, -HALF_SIDE_M, 0.0], [HALF_SIDE_M, HALF_SIDE_M, 120.0])
+        path = start + np.cumsum(rng.uniform([-80, -80, -20], [80, 80, 20], size=(3, 3)), axis=0)
+        path[:, 2] = np.clip(path[:, 2], 0.0, 150.0)
+        clearance = verify_path(path, index.prisms, vertical_ends=False).min_clearance_m
+        fcl_clear = fcl_check(path, index.prisms, r).clear
+        if abs(clearance - r) < BAND_M:
+            near += 1
+            continue
+        clear += clearance >= r
+        blocked += clearance < r
+        disagreements += (clearance >= r) != fcl_clear
+    print(
+        f"{count} random polylines: {clear} clear, {blocked} within r of a building, {near} "
+        f"within {BAND_M} m of r (not counted); disagreements: {disagreements}"
+    )
+    return disagreements
 
 
 if __name__ == "__main__":
