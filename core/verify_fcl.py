@@ -74,6 +74,9 @@ CONTACT_TOLERANCE_M = 1e-6
 MERGE_TOLERANCE_M = 1e-6
 """A sample closer than this to the straight segment through its neighbours' run is merged."""
 
+UNNAMED = "?"
+"""The obstacle id reported for a collision FCL found but did not name."""
+
 _SAME_DIRECTION = 1e-9
 """Steps whose unit directions differ by less than this (sine of the angle) are one run."""
 
@@ -328,7 +331,8 @@ def _contact(
     owner: dict[int, str],
 ) -> str | None:
     """The id of an obstacle some capsule meets, or None. The common answer (clear) is found
-    without contact points; only a collision is run again with them, to name the obstacle."""
+    without contact points; only a collision is run again with them, to name the obstacle
+    (`UNNAMED` should the second run name none: still a collision, never a pass)."""
     first = _FirstContact(with_contact=False)
     obstacles.collide(capsules, first.data, first)
     if not first.data.result.is_collision:
@@ -339,7 +343,7 @@ def _contact(
         for geometry in (contact.o1, contact.o2):
             if id(geometry) in owner:
                 return owner[id(geometry)]
-    return "?"
+    return UNNAMED
 
 
 def _convex_pieces(
