@@ -116,3 +116,41 @@ def test_helsinki_buildings_and_stations(client: TestClient) -> None:
     assert stations.status_code == 200 and stations.json()["station_count"] == 2
     path = _path(client, city_id, [24.9445459, 60.176438], [24.9406092, 60.1746928])
     assert path.status_code == 200, path.text
+
+
+def test_helsinki_raised_buildings(client: TestClient) -> None:
+    """OSM's `min_height`: seven roofs and building parts start above the ground; four church
+    parts start at 18 m but have no height (12 m by default), so strict mode refuses them and
+    skip mode stands them on the ground."""
+    document = _document("helsinki-buildings.geojson")
+    city_id = new_city(client)
+    params = {
+        "height_property": "height_m",
+        "levels_property": "levels",
+        "default_height_m": 12,
+        "id_property": "osm_id",
+        "min_height_property": "min_height_tag",
+    }
+    strict = client.put(f"/v1/cities/{city_id}/buildings", json=document, params=params)
+    assert strict.status_code == 422, strict.text
+    assert [e["reason"] for e in strict.json()["errors"]] == ["invalid_min_height"] * 4
+    skip = client.put(
+        f"/v1/cities/{city_id}/buildings", json=document, params={**params, "on_invalid": "skip"}
+    )
+    assert skip.status_code == 200, skip.text
+    assert [r["action"] for r in skip.json()["repairs"]] == ["ground_min_height"] * 4
+    page = client.get(f"/v1/cities/{city_id}/buildings", params={"limit": 1000}).json()
+    raised = {
+        f["id"]: (f["properties"]["min_height_m"], f["properties"]["height_m"])
+        for f in page["features"]
+        if f["properties"]["min_height_m"] > 0
+    }
+    assert raised == {
+        "way/31719985": (2.5, 4.0),
+        "way/396370139": (10.0, 18.0),
+        "way/396370569": (16.0, 18.0),
+        "way/396371418": (16.0, 18.0),
+        "way/396371905": (16.0, 18.0),
+        "way/419479426": (37.0, 41.0),
+        "way/419479427": (39.8, 40.2),
+    }
