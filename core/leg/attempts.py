@@ -39,6 +39,7 @@ from core.model import (
     Decision,
     FailureReason,
     FloatArray,
+    KeepOutVolume,
     LegFailure,
     LegResult,
     PlanningParams,
@@ -93,6 +94,9 @@ class LegRequest:
     """time.monotonic() at which the budget runs out."""
     keep_out: tuple[KeepOut, ...] = ()
     """Airspace to keep out of besides the buildings (every checker of the leg holds it)."""
+    volumes: tuple[KeepOutVolume, ...] = ()
+    """Restriction volumes active while the leg is flown: both verifiers judge the path
+    against them."""
 
     @property
     def layer(self) -> EnvelopeLayer:
@@ -204,6 +208,7 @@ class Attempt:
                 leg.vehicle,
                 leg.params,
                 leg.payload_kg,
+                volumes=leg.volumes,
                 deadline=leg.deadline,
             )
         except PathTooLongError as error:

@@ -27,12 +27,15 @@ from core.model import (
     Decision,
     DecisionAction,
     FloatArray,
+    KeepOutVolume,
     LegResult,
     PlanningParams,
     UnsafePathError,
     Vehicle,
+    check_deadline,
 )
 from core.verify import verify_path, violations
+from core.verify_fcl import fcl_violations
 
 PITCH_HEADROOM = 0.98
 VERTICAL_RADIUS_HEADROOM = 1.03
@@ -165,18 +168,28 @@ def finish(
     params: PlanningParams,
     payload_kg: float,
     *,
+    volumes: Sequence[KeepOutVolume] = (),
     deadline: float,
 ) -> LegResult:
-    """The verified leg through `samples`. Raises `PathTooLongError` for more samples than
-    one leg may have, `PlanningTimeoutError` where verification runs past `deadline`, and
-    `UnsafePathError` for a path the independent verifier refuses (a bug)."""
+    """The finished leg, once the samples pass both independent checks against the buildings
+    and `volumes` (shapely distances in `core.verify`, FCL capsules in `core.verify_fcl`):
+    a path failing either is a planner bug, raised as `UnsafePathError`. Raises
+    `PathTooLongError` for more samples than one leg may have and `PlanningTimeoutError`
+    where verification runs past `deadline`."""
     if len(samples) > MAX_LEG_SAMPLES:
         length = path_length_m(samples)
         raise PathTooLongError(length, length * MAX_LEG_SAMPLES / len(samples))
+    prisms = obstacles.prisms
     report = verify_path(
-        samples, obstacles.prisms, vertical_ends=vehicle.vertical_takeoff, deadline=deadline
+        samples,
+        prisms,
+        vertical_ends=vehicle.vertical_takeoff,
+        volumes=volumes,
+        deadline=deadline,
     )
     broken = violations(report, vehicle, params)
+    check_deadline(deadline, "checking the path with FCL")
+    broken += fcl_violations(samples, prisms, params.safety_distance_m, volumes)
     if broken:
         raise UnsafePathError("planned path failed verification: " + "; ".join(broken))
     length = path_length_m(samples)
