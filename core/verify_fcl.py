@@ -53,7 +53,7 @@ import shapely
 from numpy.typing import NDArray
 from shapely.geometry import MultiPolygon, Polygon
 
-from core.model import MAX_ALTITUDE_M, FloatArray, KeepOutVolume
+from core.model import MAX_ALTITUDE_M, FloatArray, KeepOutVolume, check_deadline
 from core.verify import PrismSet
 
 IntArray = NDArray[np.int64]
@@ -211,14 +211,31 @@ def fcl_check(
     return FclReport(None)
 
 
+WINDOW_SAMPLES = 4096
+"""Samples `fcl_violations` checks at once, the deadline checked before each window: a long
+helix sampled finely is one capsule per step, and all of them at once cost seconds and tens
+of megabytes."""
+
+
 def fcl_violations(
     samples: FloatArray,
     prisms: PrismSet,
     radius_m: float,
     volumes: Sequence[KeepOutVolume] = (),
+    *,
+    deadline: float = math.inf,
 ) -> list[str]:
-    """`fcl_check` in the words of `core.verify.violations`: empty when the path is clear."""
-    report = fcl_check(samples, prisms, radius_m, volumes)
+    """`fcl_check` in the words of `core.verify.violations`: empty when the path is clear.
+
+    Checked window by window (each shares its first sample with the previous one's last, so
+    the tubes cover the polyline's), raising `PlanningTimeoutError` once past `deadline`."""
+    points = np.asarray(samples, dtype=float)
+    report = FclReport(None)
+    for first in range(0, max(len(points) - 1, 1), WINDOW_SAMPLES):
+        check_deadline(deadline, "checking the path with FCL")
+        report = fcl_check(points[first : first + WINDOW_SAMPLES + 1], prisms, radius_m, volumes)
+        if not report.clear:
+            break
     if report.clear:
         return []
     kind = "keep-out volume" if report.is_volume else "building"

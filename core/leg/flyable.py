@@ -32,7 +32,6 @@ from core.model import (
     PlanningParams,
     UnsafePathError,
     Vehicle,
-    check_deadline,
 )
 from core.verify import verify_path, violations
 from core.verify_fcl import fcl_violations
@@ -188,8 +187,7 @@ def finish(
         deadline=deadline,
     )
     broken = violations(report, vehicle, params)
-    check_deadline(deadline, "checking the path with FCL")
-    broken += fcl_violations(samples, prisms, params.safety_distance_m, volumes)
+    broken += fcl_violations(samples, prisms, params.safety_distance_m, volumes, deadline=deadline)
     if broken:
         raise UnsafePathError("planned path failed verification: " + "; ".join(broken))
     length = path_length_m(samples)

@@ -294,7 +294,9 @@ def test_a_path_failing_only_the_fcl_check_is_never_returned(
 ) -> None:
     """The FCL check is wired where the shapely one is: a failure raises UnsafePathError."""
     monkeypatch.setattr(
-        flyable, "fcl_violations", lambda *_args: ["the FCL check finds the path too close"]
+        flyable,
+        "fcl_violations",
+        lambda *_args, **_kwargs: ["the FCL check finds the path too close"],
     )
     index = ObstacleIndex(CITY)
     with pytest.raises(UnsafePathError, match="FCL check"):
@@ -315,3 +317,22 @@ def test_a_volume_the_planner_was_not_told_to_avoid_fails_verification() -> None
             PlanningParams(time_budget_s=10.0),
             volumes=[volume],
         )
+
+
+def test_the_fcl_check_goes_window_by_window_and_stops_at_the_deadline() -> None:
+    """A long path is checked in windows sharing their end samples: a contact in any window
+    is found, and an expired deadline stops the check (issue 10: bounded work)."""
+    from core.model import PlanningTimeoutError
+    from core.verify_fcl import WINDOW_SAMPLES
+
+    prisms = PrismSet(CITY)
+    count = 3 * WINDOW_SAMPLES
+    far = np.column_stack(
+        [np.linspace(-400, -300, count), np.full(count, -200.0), np.full(count, 5.0)]
+    )
+    assert fcl_violations(far, prisms, R) == []
+    through = far.copy()
+    through[-2:] = [[45.0, 0.0, 5.0], [50.0, 0.0, 5.0]]  # into "middle"
+    assert fcl_violations(through, prisms, R) and not fcl_check(through, prisms, R).clear
+    with pytest.raises(PlanningTimeoutError):
+        fcl_violations(far, prisms, R, deadline=0.0)
