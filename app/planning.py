@@ -51,6 +51,7 @@ FAILURE_CODES = {
     FailureReason.NO_ROOM_TO_GLIDE_IN: "no_room_to_glide_in",
     FailureReason.ABOVE_MAX_ALTITUDE: "above_max_altitude",
     FailureReason.BUDGET_EXHAUSTED: "planning_timeout",
+    FailureReason.PATH_TOO_LONG: "path_too_long",
 }
 
 
@@ -110,7 +111,8 @@ class PlanningContext:
     vehicle: Vehicle
     vehicle_id: str | None
     coverage: Coverage
-    """Where this request may fly: the operator's coverage or the buildings' (prepared)."""
+    """Where this request may fly: the operator's coverage or the buildings' (shared between
+    threads, so never prepared: see core.airspace.prepared)."""
 
 
 def load_context(

@@ -50,6 +50,7 @@ from core.model import (
     KeepOutVolume,
     PlanningParams,
     Vehicle,
+    check_deadline,
 )
 
 SEARCH_RADIUS_M = 50.0
@@ -71,13 +72,20 @@ ALTITUDE_TOLERANCE_M = 1e-6
 _CHUNK_POINTS = 32
 """Dense points per chunk of the broad phase (8 m of path at 0.25 m spacing)."""
 
+_WINDOW_SAMPLES = 8192
+"""Samples measured between two deadline checks of the clearance search (tens of ms)."""
+
 _FIRST_BATCH_PAIRS = 8
-"""(chunk, building) pairs measured in the first batch; each later batch doubles."""
+_MAX_BATCH_PAIRS = 4096
+"""(chunk, building) pairs measured in the first batch; each later batch doubles, up to the
+most measured between two deadline checks (some tens of milliseconds)."""
 
 
 class PrismSet:
     """Buildings (or keep-out volumes) as prisms with a spatial index over their footprints,
-    built once per set of buildings and reused for every path verified against it.
+    built once per set of buildings and reused for every path verified against it, from many
+    threads at once: it is only read (exact distances and STRtree queries, which prepare
+    nothing shared; the footprints must never be prepared, see `core.airspace.prepared`).
 
     `floors_m` is each prism's floor (-inf for a building on the ground), `heights_m` its top
     (a volume's ceiling, `math.inf` when unlimited)."""
@@ -118,6 +126,7 @@ def verify_path(
     search_radius_m: float = SEARCH_RADIUS_M,
     spacing_m: float = SPACING_M,
     volumes: Sequence[KeepOutVolume] = (),
+    deadline: float = math.inf,
 ) -> ClearanceReport:
     """Measure the polyline through `samples` ((N, 3) x, y, z; N >= 1) against `prisms`, and
     against the keep-out `volumes` (restriction airspace active while it is flown).
@@ -126,6 +135,9 @@ def verify_path(
     and landing) are left out of the pitch range and the vertical curvature; without it they
     count as 90-degree pitch like any other step. A path with no non-vertical step reports a
     pitch range of 0.
+
+    The planner passes its `deadline` (time.monotonic): the clearance search checks it before
+    every batch of exact distances and raises `PlanningTimeoutError` past it.
     """
     points = np.asarray(samples, dtype=float)
     if points.ndim != 2 or points.shape[1] != 3 or len(points) == 0:
@@ -135,12 +147,13 @@ def verify_path(
     if not (search_radius_m > 0 and spacing_m > 0):
         raise ValueError("search_radius_m and spacing_m must be > 0")
     points = _without_repeats(points)
-    clearance, nearest = _least_clearance(points, prisms, search_radius_m, spacing_m)
+    clearance, nearest = _windowed(points, prisms, search_radius_m, spacing_m, deadline)
     volume_clearance, volume_id = (
-        _least_clearance(points, PrismSet(volumes=volumes), search_radius_m, spacing_m)
+        _windowed(points, PrismSet(volumes=volumes), search_radius_m, spacing_m, deadline)
         if volumes
         else (math.inf, None)
     )
+    check_deadline(deadline, "verifying the path")
     horizontal, vertical, pitch_min, pitch_max = _shape(points, vertical_ends)
     return ClearanceReport(
         min_clearance_m=clearance,
@@ -229,13 +242,28 @@ def _densify(points: FloatArray, spacing_m: float) -> tuple[FloatArray, FloatArr
     return dense, piece_length
 
 
+def _windowed(
+    points: FloatArray, prisms: PrismSet, radius: float, spacing_m: float, deadline: float
+) -> tuple[float, str | None]:
+    """`_least_clearance` window by window (each shares its first sample with the previous
+    one's last, so the polyline is covered exactly), the deadline checked before each."""
+    clearance, nearest = radius, None
+    for first in range(0, max(len(points) - 1, 1), _WINDOW_SAMPLES):
+        window = points[first : first + _WINDOW_SAMPLES + 1]
+        found = _least_clearance(window, prisms, radius, spacing_m, deadline)
+        if found[0] < clearance:
+            clearance, nearest = found
+    return clearance, nearest
+
+
 def _least_clearance(
-    points: FloatArray, prisms: PrismSet, radius: float, spacing_m: float
+    points: FloatArray, prisms: PrismSet, radius: float, spacing_m: float, deadline: float
 ) -> tuple[float, str | None]:
     """Certified lower bound of the polyline's distance to the prisms, capped at `radius`, and
     the building it was found against (branch and bound, see the module docstring)."""
     if len(prisms) == 0:
         return radius, None
+    check_deadline(deadline, "verifying the path")
     dense, piece_length = _densify(points, spacing_m)
     last = len(dense) - 1
     starts = np.arange(0, max(last, 1), _CHUNK_POINTS)
@@ -245,6 +273,7 @@ def _least_clearance(
     boxes = shapely.box(
         low[:, 0] - radius, low[:, 1] - radius, high[:, 0] + radius, high[:, 1] + radius
     )
+    check_deadline(deadline, "verifying the path")
     chunk, building = prisms.tree.query(boxes)
     bounds = prisms.bounds[building]
     dx = np.maximum.reduce(
@@ -267,6 +296,7 @@ def _least_clearance(
     best, best_index = radius, -1
     position, batch = 0, _FIRST_BATCH_PAIRS
     while position < len(lower) and lower[position] < best:
+        check_deadline(deadline, "verifying the path")
         stop = min(position + batch, int(np.searchsorted(lower, best, side="left")))
         value, index = _pairs_bound(
             dense,
@@ -278,7 +308,7 @@ def _least_clearance(
         )
         if value < best:
             best, best_index = value, index
-        position, batch = stop, 2 * batch
+        position, batch = stop, min(2 * batch, _MAX_BATCH_PAIRS)
     return best, (prisms.ids[best_index] if best_index >= 0 else None)
 
 
