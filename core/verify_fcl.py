@@ -245,6 +245,11 @@ def fcl_violations(
     ]
 
 
+_STILL_M = 1e-9
+"""Steps shorter than this are no movement: FCL's narrow phase misjudges a capsule whose length
+is denormal (a ball on a building's corner, swept 1e-298 m upwards, was found clear)."""
+
+
 def swept_capsules(points: FloatArray, radius_m: float) -> list[fcl.CollisionObject]:
     """The swept volume of a ball of `radius_m` along the polyline: one capsule per straight
     run of samples (a sphere for a path that does not move)."""
@@ -255,7 +260,8 @@ def swept_capsules(points: FloatArray, radius_m: float) -> list[fcl.CollisionObj
     for a, b in itertools.pairwise(vertices):
         step = b - a
         length = float(np.linalg.norm(step))
-        if length == 0.0:
+        if length < _STILL_M:
+            objects.append(fcl.CollisionObject(fcl.Sphere(radius_m), fcl.Transform(a)))
             continue
         d = step / length
         # The rotation taking +z (the capsule's axis) to d: the quaternion (1 + d.z, z x d).
@@ -274,7 +280,12 @@ def _straight_runs(points: FloatArray) -> FloatArray:
     `_SAME_DIRECTION`) form a run; a run is merged into one segment only if every sample in it
     lies within `MERGE_TOLERANCE_M` of that segment (else all its samples are kept), so the
     tube round the kept polyline holds the tube round the samples' to that tolerance."""
-    moved = np.concatenate(([True], np.any(points[1:] != points[:-1], axis=1)))
+    moved = np.flatnonzero(
+        np.concatenate(([True], np.linalg.norm(np.diff(points, axis=0), axis=1) >= _STILL_M))
+    )
+    if moved[-1] != len(points) - 1:  # the end itself, within _STILL_M of the last kept
+        moved = np.append(moved, len(points) - 1) if len(moved) == 1 else moved
+        moved[-1] = len(points) - 1
     points = points[moved]
     if len(points) <= 2:
         return points

@@ -100,10 +100,17 @@ def points_outside(coverage: Coverage, x_m: FloatArray, y_m: FloatArray) -> NDAr
     return _outside(prepared_copy(coverage), x_m, y_m)
 
 
+def _snapped(values: FloatArray) -> FloatArray:
+    """Coordinates to the nanometre: GEOS's distance underflows on denormal ones (a sample
+    3.7e-221 m off the boundary was judged farther than the tolerance)."""
+    snapped: FloatArray = np.round(values, 9)
+    return snapped
+
+
 def _outside(prepared: Coverage, x_m: FloatArray, y_m: FloatArray) -> NDArray[np.bool_]:
     """`points_outside` on this thread's prepared copy of the coverage."""
-    x = np.asarray(x_m, dtype=float)
-    y = np.asarray(y_m, dtype=float)
+    x = _snapped(np.asarray(x_m, dtype=float))
+    y = _snapped(np.asarray(y_m, dtype=float))
     inside = shapely.intersects_xy(prepared, x, y)
     if not inside.all():
         near = shapely.dwithin(prepared, shapely.points(x, y), BOUNDARY_TOLERANCE_M)
@@ -128,7 +135,8 @@ def path_exit(coverage: Coverage, samples: FloatArray) -> CoverageExit | None:
         return CoverageExit(max(first - 1, 0), float(points[first, 0]), float(points[first, 1]))
     if len(points) < 2:
         return None
-    segments = shapely.linestrings(np.stack([points[:-1, :2], points[1:, :2]], axis=1))
+    flat = _snapped(points[:, :2])
+    segments = shapely.linestrings(np.stack([flat[:-1], flat[1:]], axis=1))
     for first in np.flatnonzero(~shapely.covers(coverage, segments)).tolist():
         # Both ends are inside: the segment leaves only if more than the tolerance of it lies
         # outside (a segment along the boundary is inside).
