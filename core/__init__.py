@@ -11,6 +11,9 @@ here only (a test enforces that too); the subpackages are the core's own busines
 - The sky: `ObstacleIndex(buildings)`, built once per set of buildings; `AirspaceChecker`, the
   one rule of what is clear (`core.airspace`); `check_stop`, whether a point is usable as a stop.
 - The independent check: `verify_path` and `violations` against the real prisms.
+- Restrictions: `Restriction` (a `KeepOutVolume` and when it is active); legs and plans that
+  keep out of the volumes active while they are flown (`plan_leg_in_window`,
+  `plan_deliveries_in_window`, `core.routing.restricted`).
 - Coverage: the area outside which nothing is known (`core.airspace.coverage`).
 - Missions an autopilot flies: `build_mission`, safe thinning (`core.mission`).
 """
@@ -19,6 +22,14 @@ from core.airspace.checker import AirspaceChecker, KeepOut, Margins, hard_margin
 from core.airspace.coverage import Coverage, building_coverage, path_exit, points_outside, polygonal
 from core.airspace.envelope import Envelope, fit_envelope, fit_envelopes
 from core.airspace.obstacles import EnvelopeLayer, ObstacleIndex, building_envelopes
+from core.airspace.restrictions import (
+    RESTRICTION_TIME_MARGIN_S,
+    Restriction,
+    VolumeKeepOut,
+    active_volumes,
+    entered_volumes,
+    volume_holding,
+)
 from core.airspace.stops import StopCheck, check_stop
 from core.energy import energy_rates, path_energy_wh, path_length_m
 from core.leg.planner import plan_leg
@@ -72,6 +83,12 @@ from core.routing import (
     plan_deliveries,
 )
 from core.routing.plan import LegPlanner
+from core.routing.restricted import (
+    Restricted,
+    plan_deliveries_in_window,
+    plan_leg_in_window,
+    restricted_leg_planner,
+)
 from core.verify import PrismSet, verify_path, violations
 
 __all__ = [
@@ -79,6 +96,7 @@ __all__ = [
     "MAX_ALTITUDE_M",
     "METHODS",
     "PLANNING_BOUNDS",
+    "RESTRICTION_TIME_MARGIN_S",
     "VEHICLE_BOUNDS",
     "WINCH_RATE_MPS",
     "AirspaceChecker",
@@ -115,6 +133,8 @@ __all__ = [
     "PlanningTimeoutError",
     "PrismSet",
     "ReleaseMechanism",
+    "Restricted",
+    "Restriction",
     "RoutingOptions",
     "Stop",
     "StopCheck",
@@ -127,11 +147,14 @@ __all__ = [
     "Unserved",
     "UnservedReason",
     "Vehicle",
+    "VolumeKeepOut",
+    "active_volumes",
     "build_mission",
     "building_coverage",
     "building_envelopes",
     "check_stop",
     "energy_rates",
+    "entered_volumes",
     "fit_envelope",
     "fit_envelopes",
     "hard_margin_m",
@@ -139,10 +162,14 @@ __all__ = [
     "path_exit",
     "path_length_m",
     "plan_deliveries",
+    "plan_deliveries_in_window",
     "plan_leg",
+    "plan_leg_in_window",
     "points_outside",
     "polygonal",
     "pull_taut",
+    "restricted_leg_planner",
     "verify_path",
     "violations",
+    "volume_holding",
 ]

@@ -1,0 +1,278 @@
+"""Restriction airspace for the planner: a set of `KeepOutVolume`s as a `KeepOut`, when each is
+active, and the check that no returned path enters one.
+
+A restriction (a no-fly polygon or circle between a floor and a ceiling, the part of an
+altitude limit above its `max_altitude_m`) reaches the core as a `KeepOutVolume`, a prism in
+local metres, with the interval in which it is active (`Restriction`). A leg keeps out of
+every volume active at any moment of the window in which it is flown, widened by
+`RESTRICTION_TIME_MARGIN_S` each way (a clock error, a late take-off).
+
+The planner keeps `pad_m` (the safety distance: the position error that keeps it from a
+building keeps it from airspace too) from a volume sideways, under its floor and over its
+ceiling, on every flown sample; waypoints and straight segments keep `SEGMENT_EXTRA_M` more,
+room for the Dubins turns that round their corners. The visibility-graph fallback routes
+round a volume through the corners of its outline pushed out (`corners`).
+
+Whether a returned path enters a volume at all (no pad: the volume itself) is judged by
+`entered_volumes`, on the polyline through the samples, not only the samples.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+from numpy.typing import NDArray
+from shapely.geometry import MultiPolygon, Polygon
+
+from core.model import FloatArray, KeepOutVolume
+
+Point2 = tuple[float, float]
+Point3 = tuple[float, float, float]
+
+RESTRICTION_TIME_MARGIN_S = 300.0
+"""How much earlier and later than the window in which a leg is flown a restriction still
+counts as active: five minutes of clock error, late take-off or a slow leg."""
+
+SEGMENT_EXTRA_M = 2.0
+"""How much farther than the samples' pad waypoints and straight segments keep from a volume:
+a flown turn rounds a corner up to about this much inside the polyline."""
+
+CORNER_REACH_M = 300.0
+"""Volumes within this distance (or `CORNER_REACH_SHARE` of the leg's length, if more) of
+the straight line give the visibility graph corners; the others are only checked."""
+CORNER_REACH_SHARE = 0.3
+
+_BOUNDARY_M = 1e-6
+"""Slack of `entered_volumes`: a path touching a volume's face within rounding is outside."""
+
+
+@dataclass(frozen=True)
+class Restriction:
+    """A keep-out volume and when it is active (seconds on the caller's clock, e.g. Unix
+    time): from `active_from_s` to `active_until_s`, unbounded by default."""
+
+    volume: KeepOutVolume
+    active_from_s: float = -math.inf
+    active_until_s: float = math.inf
+
+    def __post_init__(self) -> None:
+        if math.isnan(self.active_from_s) or math.isnan(self.active_until_s):
+            raise ValueError(f"restriction {self.volume.id!r}: times must not be NaN")
+        if self.active_until_s < self.active_from_s:
+            raise ValueError(f"restriction {self.volume.id!r}: active_until_s before active_from_s")
+
+    def active_during(
+        self, begin_s: float, end_s: float, margin_s: float = RESTRICTION_TIME_MARGIN_S
+    ) -> bool:
+        """Whether it is active at any moment of [begin_s - margin_s, end_s + margin_s]."""
+        return self.active_from_s <= end_s + margin_s and self.active_until_s >= begin_s - margin_s
+
+
+def active_volumes(
+    restrictions: Sequence[Restriction],
+    begin_s: float,
+    end_s: float,
+    margin_s: float = RESTRICTION_TIME_MARGIN_S,
+) -> tuple[KeepOutVolume, ...]:
+    """The volumes active at any moment of the window (widened by `margin_s` each way)."""
+    return tuple(r.volume for r in restrictions if r.active_during(begin_s, end_s, margin_s))
+
+
+def _grown(footprint: Polygon | MultiPolygon, pad_m: float) -> Polygon | MultiPolygon:
+    if pad_m <= 0:
+        return footprint
+    grown = footprint.buffer(pad_m, quad_segs=4)
+    assert isinstance(grown, (Polygon, MultiPolygon))
+    return grown
+
+
+class _Prisms:
+    """Volumes grown by one pad: footprints in an STRtree, floors and ceilings as arrays."""
+
+    def __init__(self, volumes: Sequence[KeepOutVolume], pad_m: float) -> None:
+        self.footprints = np.array([_grown(v.footprint, pad_m) for v in volumes], dtype=object)
+        self.floor_m: FloatArray = np.array([v.floor_m - pad_m for v in volumes], dtype=float)
+        self.ceiling_m: FloatArray = np.array([v.ceiling_m + pad_m for v in volumes], dtype=float)
+        self.tree = shapely.STRtree(self.footprints)
+        shapely.prepare(self.footprints)
+
+    def points_inside(self, points: FloatArray) -> NDArray[np.intp]:
+        """(point, volume) index pairs, shape (2, K), of points inside a grown volume."""
+        pts = np.asarray(points, dtype=float).reshape(-1, 3)
+        if not len(self.footprints) or not len(pts):
+            return np.empty((2, 0), dtype=np.intp)
+        pairs = self.tree.query(shapely.points(pts[:, :2]), predicate="intersects")
+        z = pts[pairs[0], 2]
+        inside = (z >= self.floor_m[pairs[1]]) & (z <= self.ceiling_m[pairs[1]])
+        result: NDArray[np.intp] = pairs[:, inside]
+        return result
+
+    def segment_hits(self, p0: Sequence[float], p1: Sequence[float]) -> list[int]:
+        """The grown volumes the straight segment enters. z is linear along it, so it is in
+        a volume's height band on one interval of its parameter; the segment enters the
+        volume iff that piece of it enters the footprint."""
+        if not len(self.footprints):
+            return []
+        a = np.asarray(p0[:3], dtype=float)
+        b = np.asarray(p1[:3], dtype=float)
+        line = (
+            shapely.points(a[:2])
+            if math.hypot(*(b[:2] - a[:2])) < 1e-9
+            else shapely.linestrings([a[:2], b[:2]])
+        )
+        candidates = self.tree.query(line, predicate="intersects")
+        if not len(candidates):
+            return []
+        dz = b[2] - a[2]
+        lo, hi = self.floor_m[candidates], self.ceiling_m[candidates]
+        if abs(dz) < 1e-12:
+            t0 = np.where((a[2] >= lo) & (a[2] <= hi), 0.0, 1.0)
+            t1 = np.where((a[2] >= lo) & (a[2] <= hi), 1.0, 0.0)
+        else:
+            with np.errstate(invalid="ignore"):
+                ta, tb = (lo - a[2]) / dz, (hi - a[2]) / dz
+            t0, t1 = np.minimum(ta, tb), np.maximum(ta, tb)
+            t0, t1 = np.where(t1 < 0.0, 1.0, t0), np.where(t0 > 1.0, 0.0, t1)
+            t0, t1 = np.clip(t0, 0.0, 1.0), np.clip(t1, 0.0, 1.0)
+        band = t1 >= t0
+        if not band.any():
+            return []
+        ends0 = a[None, :2] + t0[band, None] * (b[:2] - a[:2])[None, :]
+        ends1 = a[None, :2] + t1[band, None] * (b[:2] - a[:2])[None, :]
+        pieces = shapely.linestrings(np.stack([ends0, ends1], axis=1))
+        # A piece of zero length (a vertical segment, or a band touched at one height) is a
+        # point for the predicate.
+        short = np.hypot(*(ends1 - ends0).T) < 1e-9
+        pieces[short] = shapely.points(ends0[short])
+        hit = shapely.intersects(self.footprints[candidates[band]], pieces)
+        return [int(i) for i in candidates[band][hit]]
+
+
+class VolumeKeepOut:
+    """A set of keep-out volumes as the checker's `KeepOut` (`core.airspace.checker`):
+    samples keep `pad_m` from every volume, waypoints and segments `pad_m +
+    SEGMENT_EXTRA_M`. Built once per leg (an STRtree over the footprints); `for_leg` names the
+    leg, so that only the volumes near it give the visibility graph corners."""
+
+    def __init__(
+        self,
+        volumes: Sequence[KeepOutVolume],
+        pad_m: float,
+        leg: tuple[Point2, Point2] | None = None,
+    ) -> None:
+        if not (math.isfinite(pad_m) and pad_m >= 0):
+            raise ValueError(f"pad_m must be finite and >= 0, got {pad_m!r}")
+        self.volumes = tuple(volumes)
+        self.pad_m = pad_m
+        self._samples = _Prisms(self.volumes, pad_m)
+        self._segments = _Prisms(self.volumes, pad_m + SEGMENT_EXTRA_M)
+        self._corner_volumes = self._near(leg)
+
+    def _near(self, leg: tuple[Point2, Point2] | None) -> list[int]:
+        if leg is None:
+            return list(range(len(self.volumes)))
+        (sx, sy), (gx, gy) = leg
+        reach = max(CORNER_REACH_M, CORNER_REACH_SHARE * math.hypot(gx - sx, gy - sy))
+        line = shapely.linestrings([(sx, sy), (gx, gy)]) if (sx, sy) != (gx, gy) else None
+        near = self._segments.tree.query(
+            line if line is not None else shapely.points(sx, sy),
+            predicate="dwithin",
+            distance=reach,
+        )
+        return sorted(int(i) for i in near)
+
+    # -- the KeepOut protocol ----------------------------------------------------------------
+    def point_clear(self, point: Point3) -> bool:
+        return int(self._segments.points_inside(np.asarray([point], dtype=float)).shape[1]) == 0
+
+    def segment_clear(self, p0: Point3, p1: Point3) -> bool:
+        return not self._segments.segment_hits(p0, p1)
+
+    def samples_clear(self, samples: FloatArray) -> bool:
+        return int(self._samples.points_inside(samples).shape[1]) == 0
+
+    def corners(self, altitude_m: float, margin_m: float) -> Sequence[Point2]:
+        """The vertices of the outline of every volume near the leg standing at `altitude_m`
+        (with the segments' pad), pushed out by `margin_m` with mitred joins: just outside
+        each convex corner."""
+        prisms = self._segments
+        found: list[Point2] = []
+        for i in self._corner_volumes:
+            if not prisms.floor_m[i] <= altitude_m <= prisms.ceiling_m[i]:
+                continue
+            outline = shapely.buffer(
+                prisms.footprints[i], margin_m, join_style="mitre", mitre_limit=3.0
+            )
+            for part in shapely.get_parts(outline).tolist():
+                ring = shapely.get_coordinates(part.exterior)[:-1]
+                found.extend((float(x), float(y)) for x, y in ring)
+        return found
+
+    # -- what the leg was kept out of, for the answer ----------------------------------------
+    def crossed_by(self, points: Sequence[Sequence[float]]) -> list[str]:
+        """Ids of the volumes (with the samples' pad) the polyline enters: asked of the
+        straight way, the restrictions a leg had to avoid."""
+        hit: set[int] = set()
+        for a, b in itertools.pairwise(points):
+            hit.update(self._samples.segment_hits(a, b))
+        return [self.volumes[i].id for i in sorted(hit)]
+
+
+def entered_volumes(samples: FloatArray, volumes: Sequence[KeepOutVolume]) -> list[str]:
+    """Ids of the volumes the polyline through `samples` ((N, 3)) enters (their own prisms,
+    no pad; touching a face within rounding is not entering): the check every returned path
+    must pass.
+
+    Independent of `VolumeKeepOut`'s predicates: per volume, the chords' parameter interval in
+    the height band is intersected with the footprint exactly (shapely on the pieces)."""
+    points = np.asarray(samples, dtype=float).reshape(-1, 3)
+    if not volumes or not len(points):
+        return []
+    a = points[:-1] if len(points) > 1 else points
+    b = points[1:] if len(points) > 1 else points
+    entered: list[str] = []
+    for volume in volumes:
+        # A floor on the ground holds the ground: a sample at z = 0 inside is inside.
+        lo = volume.floor_m + _BOUNDARY_M if volume.floor_m > 0 else -math.inf
+        hi = volume.ceiling_m - _BOUNDARY_M
+        dz = b[:, 2] - a[:, 2]
+        flat = np.abs(dz) < 1e-12
+        safe_dz = np.where(flat, 1.0, dz)
+        ta, tb = (lo - a[:, 2]) / safe_dz, (hi - a[:, 2]) / safe_dz
+        in_band = (a[:, 2] >= lo) & (a[:, 2] <= hi)
+        # The parameter interval in the band; one wholly outside [0, 1] is made empty.
+        lo_t, hi_t = np.minimum(ta, tb), np.maximum(ta, tb)
+        outside = (hi_t < 0.0) | (lo_t > 1.0)
+        t0 = np.where(flat, np.where(in_band, 0.0, 1.0), np.where(outside, 1.0, lo_t))
+        t1 = np.where(flat, np.where(in_band, 1.0, 0.0), np.where(outside, 0.0, hi_t))
+        t0, t1 = np.clip(t0, 0.0, 1.0), np.clip(t1, 0.0, 1.0)
+        band = np.flatnonzero(t1 >= t0)
+        if not len(band):
+            continue
+        d = b[band, :2] - a[band, :2]
+        ends0 = a[band, :2] + t0[band, None] * d
+        ends1 = a[band, :2] + t1[band, None] * d
+        pieces = shapely.linestrings(np.stack([ends0, ends1], axis=1))
+        short = np.hypot(*(ends1 - ends0).T) < 1e-9
+        pieces[short] = shapely.points(ends0[short])
+        inner = volume.footprint.buffer(-_BOUNDARY_M)
+        if not inner.is_empty and bool(np.any(shapely.intersects(inner, pieces))):
+            entered.append(volume.id)
+    return entered
+
+
+def volume_holding(
+    x_m: float, y_m: float, volumes: Sequence[KeepOutVolume], pad_m: float = 0.0
+) -> str | None:
+    """The id of the first volume (grown by `pad_m`) holding the ground point, or None: a
+    stop, a start or a goal there cannot be flown from or to."""
+    point = shapely.Point(x_m, y_m)
+    for volume in volumes:
+        if volume.floor_m - pad_m <= 0.0 and volume.footprint.distance(point) <= pad_m:
+            return volume.id
+    return None

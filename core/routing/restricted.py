@@ -1,0 +1,258 @@
+"""Legs and plans that keep out of restriction airspace active while they are flown.
+
+A leg is planned against the volumes active at any moment of its window, widened by
+`RESTRICTION_TIME_MARGIN_S`. The window comes from the plan's own timing: a plan flies its
+trips one after the other from `departure_s`, so every leg is flown within [departure,
+departure + the plan's total flight time]. That end is not known before the plan is, so it is
+found by fixed point: plan against the volumes active up to a horizon; when the plan takes
+longer than the horizon, widen it and plan again (the set of volumes only grows, so every leg
+of the returned plan keeps out of every volume active at any moment of its own window, and
+of a few more the plan's later legs meet).
+
+Round a volume a leg flies under it (a cruise altitude below its floor), over it (above its
+ceiling, below the leg's ceiling) or around it (the visibility-graph fallback), whichever is
+found first in that order: an altitude limit is flown under wherever its `max_altitude_m`
+leaves room.
+
+Until the independent verifier (`core.verify`) judges volumes too, every returned path is
+checked here against the volumes themselves (`entered_volumes`); one that enters one is a
+bug and raises `UnsafePathError`.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+
+from core.airspace.checker import hard_margin_m
+from core.airspace.obstacles import ObstacleIndex
+from core.airspace.restrictions import (
+    SEGMENT_EXTRA_M,
+    Restriction,
+    VolumeKeepOut,
+    active_volumes,
+    entered_volumes,
+)
+from core.leg.planner import plan_leg
+from core.model import (
+    PLANNING_BOUNDS,
+    Decision,
+    DecisionAction,
+    FailureReason,
+    KeepOutVolume,
+    LegFailure,
+    LegResult,
+    PlanningParams,
+    PlanningTimeoutError,
+    UnsafePathError,
+    Vehicle,
+)
+from core.routing.plan import LegPlanner, Point3, plan_deliveries
+from core.routing.types import DeliveryJob, DeliveryPlan, RoutingOptions
+
+HORIZON_GROWTH = 1.25
+"""A plan that outlasts its horizon is planned again with this much more than it took."""
+MAX_HORIZON_ROUNDS = 4
+"""Plans against a wider horizon before giving up (each round's volumes include the last's)."""
+DETOUR_FACTOR = 1.5
+"""The first horizon of a leg: its straight length this many times over, climbs included."""
+ALTITUDE_STEP_M = 1.0
+"""How much farther under a floor or over a ceiling than the pads a leg cruises."""
+
+
+def restricted_leg_planner(volumes: Sequence[KeepOutVolume]) -> LegPlanner:
+    """A leg planner (`plan_leg`'s signature without keyword arguments) that keeps out of
+    `volumes`, flying under, over or around them, and checks every path it returns."""
+    frozen = tuple(volumes)
+
+    def planner(
+        start: Point3,
+        goal: Point3,
+        obstacles: ObstacleIndex,
+        vehicle: Vehicle,
+        params: PlanningParams,
+        payload_kg: float,
+    ) -> LegResult | LegFailure:
+        return plan_restricted_leg(start, goal, obstacles, vehicle, params, payload_kg, frozen)
+
+    return planner
+
+
+def plan_restricted_leg(
+    start: Point3,
+    goal: Point3,
+    obstacles: ObstacleIndex,
+    vehicle: Vehicle,
+    params: PlanningParams,
+    payload_kg: float,
+    volumes: Sequence[KeepOutVolume],
+) -> LegResult | LegFailure:
+    """`plan_leg` keeping out of `volumes` (the samples keep the safety distance from each):
+    at the cruise altitudes that pass under or over the volumes the straight way crosses,
+    then at the requested one; the first leg found is returned, naming the volumes avoided."""
+    if not volumes:
+        return plan_leg(start, goal, obstacles, vehicle, params, payload_kg)
+    deadline = time.monotonic() + params.time_budget_s
+    keep = VolumeKeepOut(volumes, params.safety_distance_m, leg=(start[:2], goal[:2]))
+    cruise = params.cruise_altitude_m
+    crossed = keep.crossed_by(
+        [start, (start[0], start[1], cruise), (goal[0], goal[1], cruise), goal]
+    )
+    altitudes = _altitudes(params, [v for v in volumes if v.id in crossed]) if crossed else []
+    altitudes.append(cruise)
+    last: LegResult | LegFailure | None = None
+    for k, altitude in enumerate(altitudes):
+        remaining = deadline - time.monotonic()
+        if remaining <= 0:
+            break
+        share = remaining / (len(altitudes) - k)
+        tried = replace(params, cruise_altitude_m=altitude, time_budget_s=share)
+        last = plan_leg(start, goal, obstacles, vehicle, tried, payload_kg, keep_out=(keep,))
+        if isinstance(last, LegResult):
+            return _checked(last, volumes, crossed, altitude, cruise)
+    if last is None:
+        return LegFailure(FailureReason.BUDGET_EXHAUSTED, "the planning time budget ran out")
+    return last
+
+
+def _altitudes(params: PlanningParams, crossed: Sequence[KeepOutVolume]) -> list[float]:
+    """Cruise altitudes that pass under every crossed volume (below the lowest floor) or over
+    every one (above the highest ceiling), within the planning bounds and the leg's ceiling:
+    under first (a shorter climb)."""
+    clearance = params.safety_distance_m + SEGMENT_EXTRA_M + hard_margin_m(params.sample_step_m)
+    clearance += ALTITUDE_STEP_M
+    lowest = PLANNING_BOUNDS["cruise_altitude_m"].minimum
+    found: list[float] = []
+    under = min(v.floor_m for v in crossed) - clearance
+    if under >= lowest:
+        found.append(math.floor(min(under, params.cruise_altitude_m)))
+    over = max(v.ceiling_m for v in crossed) + clearance
+    if math.isfinite(over) and params.cruise_altitude_m < over <= params.max_altitude_m - 1.0:
+        found.append(math.ceil(over))
+    return found
+
+
+def _checked(
+    leg: LegResult,
+    volumes: Sequence[KeepOutVolume],
+    crossed: Sequence[str],
+    altitude: float,
+    cruise: float,
+) -> LegResult:
+    """The leg, checked against the volumes themselves, with a decision naming the ones the
+    straight way crossed."""
+    entered = entered_volumes(leg.samples, volumes)
+    if entered:
+        raise UnsafePathError(f"planned path enters restriction volumes {entered}: a bug")
+    if not crossed:
+        return leg
+    them = "it" if len(crossed) == 1 else "them"
+    how = (
+        f"under {them} at {altitude:g} m"
+        if altitude < cruise
+        else f"over {them} at {altitude:g} m"
+        if altitude > cruise
+        else f"round {them}"
+    )
+    decision = Decision(
+        DecisionAction.FLY_AROUND,
+        None,
+        f"kept out of restricted airspace {', '.join(map(repr, crossed))}: flew {how}",
+    )
+    return replace(leg, decisions=(*leg.decisions, decision))
+
+
+@dataclass(frozen=True)
+class Restricted:
+    """A plan (or leg) and the volumes it was kept out of."""
+
+    volumes: tuple[KeepOutVolume, ...]
+    horizon_s: float
+
+
+def plan_leg_in_window(
+    start: Point3,
+    goal: Point3,
+    obstacles: ObstacleIndex,
+    vehicle: Vehicle,
+    params: PlanningParams,
+    payload_kg: float,
+    restrictions: Sequence[Restriction],
+    departure_s: float,
+) -> tuple[LegResult | LegFailure, Restricted]:
+    """A leg departing at `departure_s` that keeps out of every restriction active at any
+    moment of its flight (with the margin), within `params.time_budget_s`."""
+    deadline = time.monotonic() + params.time_budget_s
+    straight = math.dist(start[:2], goal[:2]) + 2.0 * params.max_altitude_m
+    horizon = DETOUR_FACTOR * straight / vehicle.cruise_speed_mps
+    for _ in range(MAX_HORIZON_ROUNDS):
+        volumes = active_volumes(restrictions, departure_s, departure_s + horizon)
+        remaining = deadline - time.monotonic()
+        if remaining <= 0:
+            break
+        leg = plan_restricted_leg(
+            start,
+            goal,
+            obstacles,
+            vehicle,
+            replace(params, time_budget_s=remaining),
+            payload_kg,
+            volumes,
+        )
+        if isinstance(leg, LegFailure) or leg.duration_s <= horizon:
+            return leg, Restricted(volumes, horizon)
+        horizon = HORIZON_GROWTH * leg.duration_s
+    return (
+        LegFailure(FailureReason.BUDGET_EXHAUSTED, "the planning time budget ran out"),
+        Restricted((), horizon),
+    )
+
+
+def plan_deliveries_in_window(
+    job: DeliveryJob,
+    obstacles: ObstacleIndex,
+    vehicle: Vehicle,
+    params: PlanningParams,
+    options: RoutingOptions,
+    restrictions: Sequence[Restriction],
+    departure_s: float,
+    leg_planner: LegPlanner | None = None,
+) -> tuple[DeliveryPlan, Restricted]:
+    """`plan_deliveries` departing at `departure_s`, every leg keeping out of every
+    restriction active at any moment of the plan's flight (see the module docstring).
+    `leg_planner` is used where no restriction is active. Raises PlanningTimeoutError as
+    `plan_deliveries` does."""
+    deadline = time.monotonic() + options.time_budget_s
+    horizon = _first_horizon(job, vehicle, params)
+    for _ in range(MAX_HORIZON_ROUNDS):
+        volumes = active_volumes(restrictions, departure_s, departure_s + horizon)
+        remaining = deadline - time.monotonic()
+        if remaining <= 0:
+            break
+        planner = restricted_leg_planner(volumes) if volumes else leg_planner
+        plan = plan_deliveries(
+            job,
+            obstacles,
+            vehicle,
+            params,
+            replace(options, time_budget_s=remaining),
+            planner,
+        )
+        if plan.total_duration_s <= horizon:
+            return plan, Restricted(volumes, horizon)
+        horizon = HORIZON_GROWTH * plan.total_duration_s
+    raise PlanningTimeoutError(
+        f"the time budget of {options.time_budget_s:g} s ran out before a plan kept out of "
+        "the restrictions active while it is flown"
+    )
+
+
+def _first_horizon(job: DeliveryJob, vehicle: Vehicle, params: PlanningParams) -> float:
+    """A guess at the plan's flight time: a round trip to every customer, with detours."""
+    out_and_back = sum(
+        2.0 * (math.hypot(c.x_m - job.depot_x_m, c.y_m - job.depot_y_m) + params.max_altitude_m)
+        for c in job.customers
+    )
+    return DETOUR_FACTOR * max(out_and_back, 1.0) / vehicle.cruise_speed_mps
