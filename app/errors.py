@@ -231,6 +231,13 @@ class VersionNotFound(NotFoundError):
     title = "Building version not found"
 
 
+class RestrictionNotFound(NotFoundError):
+    code = "restriction_not_found"
+    title = "Restriction not found"
+    meaning = "The city has no restriction with this id (uploaded or temporary)."
+    remedy = "List the city's restrictions with `GET /v1/cities/{id}/restrictions`."
+
+
 class MalformedJson(ProblemError):
     status = 400
     code = "malformed_json"
@@ -466,6 +473,27 @@ class PlanningTimeout(UnprocessableError):
         "Retry with fewer deliveries or positions closer together; the operator can raise the "
         "budget."
     )
+
+
+class InRestrictedAirspace(UnprocessableError):
+    code = "in_restricted_airspace"
+    title = "A position lies inside restricted airspace active at that time"
+    meaning = (
+        "A start, goal, depot, charging station or delivery lies inside a no-fly volume (or "
+        "within the safety distance of one) that is active while the flight would be there; "
+        "`errors` names each position and the volume's id."
+    )
+    remedy = (
+        "Move the position, or plan for a `departure_time` when the restriction is not active "
+        "(`GET /v1/cities/{id}/restrictions` lists them)."
+    )
+
+
+class TooManyRestrictions(UnprocessableError):
+    code = "too_many_restrictions"
+    title = "Too many restrictions for one city"
+    meaning = "The city would hold more restriction volumes than the service keeps per city."
+    remedy = "Merge neighbouring volumes, or delete temporary ones that have expired."
 
 
 class CityIndexBuilding(ProblemError):

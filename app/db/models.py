@@ -7,6 +7,7 @@ from app.db.base import Base
 from app.idempotency.models import IdempotencyRecord
 from app.jobs.models import CallbackSecret, PlanJob
 from app.plans.models import PlanRecord
+from app.restrictions.models import RestrictionRecord, RestrictionSet
 from app.vehicles.models import VehicleRecord
 
 __all__ = [
@@ -20,6 +21,8 @@ __all__ = [
     "IdempotencyRecord",
     "PlanJob",
     "PlanRecord",
+    "RestrictionRecord",
+    "RestrictionSet",
     "Tenant",
     "VehicleRecord",
 ]

@@ -33,7 +33,7 @@ from app.settings import Settings
 
 BODYLESS_METHODS = frozenset({"GET", "HEAD", "OPTIONS", "DELETE"})
 """Methods whose body no endpoint reads: passed through unread (and not authenticated early)."""
-UPLOAD_PATH = re.compile(r"^/v1/cities/[^/]+/(buildings|charging-stations)/?$")
+UPLOAD_PATH = re.compile(r"^/v1/cities/[^/]+/(buildings|charging-stations|restrictions)/?$")
 UPLOAD_SPOOL_MEMORY_BYTES = 1024 * 1024
 """An upload up to this size stays in memory; a larger one is spooled to a temporary file."""
 UPLOAD_STATE_KEY = "upload_file"

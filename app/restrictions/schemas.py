@@ -1,0 +1,127 @@
+"""Restriction bodies: uploads are checked feature by feature (`features`), answers are
+GeoJSON Features whose properties say what is kept out and when."""
+
+from __future__ import annotations
+
+import enum
+from datetime import datetime
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field
+
+from app.common.geojson import ALTITUDE_REFERENCE, Geometry
+from app.restrictions.examples import (
+    RESTRICTION_COLLECTION,
+    RESTRICTION_OUT,
+    RESTRICTION_UPLOAD_RESULT,
+    RESTRICTION_VOLUME4D,
+)
+from app.restrictions.features import RestrictionKind
+
+_PROPERTIES_SCHEMA: dict[str, Any] = {
+    "type": ["object", "null"],
+    "properties": {
+        "id": {"type": ["string", "integer"]},
+        "kind": {"enum": [k.value for k in RestrictionKind], "default": "no_fly"},
+        "name": {"type": "string", "maxLength": 200},
+        "reason": {"type": "string", "maxLength": 500},
+        "floor_m": {"type": "number", "minimum": 0, "description": "m AGL; default 0"},
+        "ceiling_m": {"type": "number", "description": "m AGL; omitted: unlimited"},
+        "max_altitude_m": {"type": "number", "description": "altitude_limit only, m AGL"},
+        "radius_m": {"type": "number", "exclusiveMinimum": 0, "description": "Point only"},
+        "valid_from": {"type": "string", "format": "date-time"},
+        "valid_until": {"type": "string", "format": "date-time"},
+    },
+}
+
+RESTRICTION_BODY_SCHEMA: dict[str, Any] = {
+    "type": "object",
+    "description": "A GeoJSON Feature: a Polygon or MultiPolygon, or a Point with `radius_m` "
+    "(a circle), with the restriction in its properties (heights in metres above the ground).",
+    "required": ["type", "geometry"],
+    "properties": {
+        "type": {"const": "Feature"},
+        "id": {"type": ["string", "integer"]},
+        "geometry": {"type": "object"},
+        "properties": _PROPERTIES_SCHEMA,
+    },
+}
+
+RESTRICTIONS_BODY_SCHEMA: dict[str, Any] = {
+    "type": "object",
+    "description": "A GeoJSON FeatureCollection of restriction Features.",
+    "required": ["type", "features"],
+    "properties": {
+        "type": {"const": "FeatureCollection"},
+        "features": {"type": "array", "items": RESTRICTION_BODY_SCHEMA},
+    },
+}
+
+
+class RestrictionSource(enum.StrEnum):
+    UPLOADED = "uploaded"
+    """Part of the set PUT replaces."""
+    TEMPORARY = "temporary"
+    """Posted on its own; stays until deleted."""
+
+
+class RestrictionFormat(enum.StrEnum):
+    GEOJSON = "geojson"
+    VOLUME4D = "volume4d"
+    """ASTM F3548-21 Volume4Ds (a UTM adapter's form)."""
+
+
+class RestrictionProperties(BaseModel):
+    id: str
+    kind: RestrictionKind
+    source: RestrictionSource
+    name: str | None = None
+    reason: str | None = None
+    floor_m: float = Field(description="Metres above the ground.")
+    ceiling_m: float | None = Field(None, description="Metres above the ground; null: unlimited.")
+    max_altitude_m: float | None = Field(
+        None, description="altitude_limit: nothing flies above it."
+    )
+    radius_m: float | None = Field(None, description="A circle's radius; null for an outline.")
+    valid_from: datetime | None = None
+    valid_until: datetime | None = None
+    active_now: bool = Field(description="Whether it is active at the time of the answer.")
+
+
+class RestrictionOut(BaseModel):
+    model_config = ConfigDict(json_schema_extra={"examples": [RESTRICTION_OUT]})
+
+    type: Literal["Feature"] = "Feature"
+    id: str
+    geometry: Geometry
+    properties: RestrictionProperties
+
+
+class RestrictionCollection(BaseModel):
+    """Every restriction of the city: the uploaded set (version `version`) and the temporary
+    ones."""
+
+    model_config = ConfigDict(json_schema_extra={"examples": [RESTRICTION_COLLECTION]})
+
+    type: Literal["FeatureCollection"] = "FeatureCollection"
+    altitude_reference: Literal["AGL"] = ALTITUDE_REFERENCE
+    city_id: str
+    version: int = Field(description="The uploaded set's version (0: never uploaded).")
+    features: list[RestrictionOut]
+
+
+class RestrictionUploadResult(BaseModel):
+    model_config = ConfigDict(json_schema_extra={"examples": [RESTRICTION_UPLOAD_RESULT]})
+
+    city_id: str
+    version: int
+    restriction_count: int
+
+
+class Volume4DOut(BaseModel):
+    """The restriction as ASTM F3548-21 Volume4Ds, altitudes WGS84 ellipsoidal heights."""
+
+    model_config = ConfigDict(json_schema_extra={"examples": [RESTRICTION_VOLUME4D]})
+
+    id: str
+    volumes: list[dict[str, Any]]
