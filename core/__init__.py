@@ -85,7 +85,9 @@ from core.routing import (
 from core.routing.plan import LegPlanner
 from core.routing.restricted import (
     Restricted,
+    leg_horizon_s,
     plan_deliveries_in_window,
+    plan_horizon_s,
     plan_leg_in_window,
     restricted_leg_planner,
 )
@@ -158,11 +160,13 @@ __all__ = [
     "fit_envelope",
     "fit_envelopes",
     "hard_margin_m",
+    "leg_horizon_s",
     "path_energy_wh",
     "path_exit",
     "path_length_m",
     "plan_deliveries",
     "plan_deliveries_in_window",
+    "plan_horizon_s",
     "plan_leg",
     "plan_leg_in_window",
     "points_outside",

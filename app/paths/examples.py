@@ -52,6 +52,8 @@ PATH_FEATURE: dict[str, Any] = {
                 "reason": "left of the envelope at 60.0 m",
             },
         ],
+        "departure_time": "2026-12-20T15:30:00Z",
+        "restrictions_avoided": [],
     },
 }
 """Positions abridged: a real answer has one at most every 2 m."""

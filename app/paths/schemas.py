@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal, Self
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import AwareDatetime, BaseModel, ConfigDict, Field, model_validator
 
 from app.common.geojson import ALTITUDE_REFERENCE, BBOX_DESCRIPTION, LineString, Position
 from app.common.ranges import bounded
@@ -56,6 +56,24 @@ class PathOptions(LegOptions):
     )
 
 
+DEPARTURE_TIME: Any = Field(
+    default=None,
+    # Left out of dumps when unset: fingerprints and stored requests stay as they were.
+    exclude_if=lambda value: value is None,
+    description="RFC 3339 with a time zone; default: now. The flight keeps out of every "
+    "restriction active at any moment of the window in which it is flown (see Restrictions).",
+)
+
+
+class AvoidedRestriction(BaseModel):
+    """A restriction the straight way would have entered, which the flight kept out of."""
+
+    id: str
+    kind: Literal["no_fly", "altitude_limit"]
+    name: str | None
+    reason: str | None
+
+
 class VehicleChoice(BaseModel):
     """Exactly one of `vehicle_id` (a stored vehicle) or `vehicle` (an inline profile)."""
 
@@ -83,6 +101,7 @@ class PathRequest(VehicleChoice):
         le=VEHICLE_BOUNDS["max_payload_kg"].maximum,
         description="Payload on board (kg), taken to 1 g; at most the vehicle's max_payload_kg.",
     )
+    departure_time: AwareDatetime | None = DEPARTURE_TIME
     options: PathOptions = PathOptions()
 
 
@@ -104,6 +123,10 @@ class PathProperties(BaseModel):
     duration_s: float
     payload_kg: float
     decisions: list[DecisionOut] = Field(description="Buildings flown around or over, and why.")
+    departure_time: str = Field(description="When the flight leaves (RFC 3339, UTC).")
+    restrictions_avoided: list[AvoidedRestriction] = Field(
+        default=[], description="Restrictions the straight way crosses, kept out of."
+    )
 
 
 class PathFeature(BaseModel):

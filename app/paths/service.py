@@ -7,6 +7,8 @@ import hashlib
 import json
 import math
 import time
+from dataclasses import replace
+from datetime import UTC, datetime
 from typing import Any
 
 from sqlalchemy.orm import Session
@@ -37,7 +39,16 @@ from app.planning import (
     request_budget,
 )
 from app.resources import Resources
-from core import LegFailure, PlanningParams, PlanningTimeoutError
+from app.restrictions.planning import crossed, load_airspace, refuse_ends_inside
+from core import (
+    KeepOutVolume,
+    LegFailure,
+    LegResult,
+    PlanningParams,
+    PlanningTimeoutError,
+    leg_horizon_s,
+    plan_leg_in_window,
+)
 
 
 class PathService:
@@ -65,6 +76,7 @@ class PathService:
         settings = self.resources.settings
         budget = request_budget(self.arrived_s, request.options.time_budget_s, settings)
         check_safety_distance(request.options.safety_distance_m, settings)
+        airspace = load_airspace(self.session, request.city_id)
         context = load_context(self.session, self.resources, request, self.tenant_id, budget)
         vehicle = context.vehicle
         payload_kg = rounded(request.payload_kg, MASS_DECIMALS)
@@ -79,19 +91,43 @@ class PathService:
             context.coverage,
             [(coverage_item("start"), *start[:2]), (coverage_item("goal"), *goal[:2])],
         )
+        departure = request.departure_time or datetime.now(UTC)
+        try:
+            probe = PlanningParams(**leg_params(request.options, 1.0))
+        except ValueError as exc:
+            raise UnprocessableError(str(exc)) from exc
+        refuse_ends_inside(
+            airspace,
+            [(coverage_item("start"), *start[:2]), (coverage_item("goal"), *goal[:2])],
+            departure,
+            leg_horizon_s(start, goal, vehicle, probe),
+            request.options.safety_distance_m,
+        )
+        kept: tuple[KeepOutVolume, ...] = ()
         with planning_slot(self.resources, self.tenant_id, budget):
             budget_s = prepare_layer(
                 model, request.options.safety_distance_m, budget.planning_deadline_s(1)
             )
-            try:
-                params = PlanningParams(**leg_params(request.options, budget_s))
-            except ValueError as exc:
-                raise UnprocessableError(str(exc)) from exc
+            params = replace(probe, time_budget_s=budget_s)
             began = time.monotonic()
             try:
-                result = self.resources.leg_planner(
-                    start, goal, model.index, vehicle, params, payload_kg
-                )
+                result: LegResult | LegFailure
+                if airspace.restrictions:
+                    result, window = plan_leg_in_window(
+                        start,
+                        goal,
+                        model.index,
+                        vehicle,
+                        params,
+                        payload_kg,
+                        airspace.restrictions,
+                        departure.timestamp(),
+                    )
+                    kept = window.volumes
+                else:
+                    result = self.resources.leg_planner(
+                        start, goal, model.index, vehicle, params, payload_kg
+                    )
             except PlanningTimeoutError as exc:
                 raise PlanningTimeout(str(exc)) from exc
             finally:
@@ -131,6 +167,10 @@ class PathService:
                     {"action": d.action, "building_id": d.building_id, "reason": d.reason}
                     for d in result.decisions
                 ],
+                "departure_time": departure.astimezone(UTC).isoformat().replace("+00:00", "Z"),
+                "restrictions_avoided": airspace.named(
+                    crossed(kept, start, goal, params.cruise_altitude_m, params.safety_distance_m)
+                ),
             },
         }
         return _with_id_and_bbox(feature)

@@ -5,7 +5,15 @@ from __future__ import annotations
 from datetime import datetime
 from typing import Annotated, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, HttpUrl, UrlConstraints, field_validator
+from pydantic import (
+    AwareDatetime,
+    BaseModel,
+    ConfigDict,
+    Field,
+    HttpUrl,
+    UrlConstraints,
+    field_validator,
+)
 
 from app.common.geojson import (
     ALTITUDE_REFERENCE,
@@ -15,7 +23,7 @@ from app.common.geojson import (
     Point,
 )
 from app.common.text import SafeName
-from app.paths.schemas import PathOptions, VehicleChoice
+from app.paths.schemas import DEPARTURE_TIME, AvoidedRestriction, PathOptions, VehicleChoice
 from app.plans.examples import PLAN_OUT, PLAN_REQUEST, ROUTE
 from core import DEFAULT_METHOD, METHODS, VEHICLE_BOUNDS
 
@@ -68,6 +76,7 @@ class PlanRequest(VehicleChoice):
     deliveries: list[Delivery] = Field(
         min_length=1, description="At most PLANNER_MAX_DELIVERIES_PER_PLAN (200 by default)."
     )
+    departure_time: AwareDatetime | None = DEPARTURE_TIME
     options: PlanOptions = PlanOptions()
     callback_url: Annotated[HttpUrl, UrlConstraints(max_length=2048)] | None = Field(
         default=None,
@@ -88,6 +97,9 @@ class PlanSummary(BaseModel):
     charging_stops: int
     served: int
     unserved: int
+    restrictions_avoided: list[AvoidedRestriction] = Field(
+        default=[], description="Restrictions the straight way of some leg crosses, kept out of."
+    )
 
 
 class UnservedDelivery(BaseModel):
@@ -175,6 +187,11 @@ class PlanOut(BaseModel):
     city_version: int = Field(description="Building version the plan was made in.")
     vehicle_id: str | None
     created_at: datetime
+    departure_time: datetime | None = Field(
+        default=None,
+        description="When the plan's first trip leaves (its legs follow one after the other); "
+        "null for plans made before departure times.",
+    )
     summary: PlanSummary
     unserved: list[UnservedDelivery]
     excluded_stations: list[ExcludedStation] = Field(

@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import time
 from dataclasses import dataclass
+from datetime import UTC, datetime
 from typing import Any
 
 from sqlalchemy.exc import IntegrityError
@@ -48,16 +49,19 @@ from app.plans.models import PlanRecord
 from app.plans.repository import PlanRepository
 from app.plans.schemas import PlanRequest
 from app.resources import Resources
+from app.restrictions.planning import CityAirspace, avoided, load_airspace, refuse_stops_inside
 from core import (
     ChargingStation,
     Customer,
     DeliveryJob,
     DeliveryPlan,
+    KeepOutVolume,
     PlanningParams,
     PlanningTimeoutError,
     RoutingOptions,
     check_stop,
     plan_deliveries,
+    plan_deliveries_in_window,
 )
 
 
@@ -173,12 +177,17 @@ class PlanService:
             else []
         )
         station_points = [StationPoint(None, s.station_id, s.lon, s.lat) for s in stations]
+        airspace = load_airspace(self.session, request.city_id)
         context = load_context(self.session, self.resources, request, self.tenant_id, budget)
         job, excluded = self._job(request, context, station_points)
-        plan = self._plan(request, context, job, budget)
+        departure = request.departure_time or datetime.now(UTC)
+        request = request.model_copy(update={"departure_time": departure})
+        refuse_stops_inside(airspace, job, request, context.vehicle, departure)
+        plan, kept = self._plan(request, context, job, budget, airspace)
         _check_legs_covered(plan, context)
         count = len(request.deliveries)
         rendered = render.render(plan, count, context.model.projection, context.vehicle)
+        rendered.summary["restrictions_avoided"] = avoided(airspace, plan, kept, request)
         record = PlanRecord(
             tenant_id=self.tenant_id,
             city_id=context.model.city_id,
@@ -201,7 +210,8 @@ class PlanService:
         context: PlanningContext,
         job: DeliveryJob,
         budget: RequestBudget,
-    ) -> DeliveryPlan:
+        airspace: CityAirspace,
+    ) -> tuple[DeliveryPlan, tuple[KeepOutVolume, ...]]:
         """Plan within what is left of the budget once a slot is free. The core keeps the
         rounding allowance of the battery free, so the rounded figures keep the limit too."""
         usable_wh = context.vehicle.battery_wh - request.options.reserve_wh
@@ -224,14 +234,28 @@ class PlanService:
                 raise UnprocessableError(str(exc)) from exc
             began = time.monotonic()
             try:
-                return plan_deliveries(
+                if not airspace.restrictions:
+                    plan = plan_deliveries(
+                        job,
+                        context.model.index,
+                        context.vehicle,
+                        params,
+                        options,
+                        leg_planner=self.resources.leg_planner,
+                    )
+                    return plan, ()
+                assert request.departure_time is not None
+                plan, window = plan_deliveries_in_window(
                     job,
                     context.model.index,
                     context.vehicle,
                     params,
                     options,
-                    leg_planner=self.resources.leg_planner,
+                    airspace.restrictions,
+                    request.departure_time.timestamp(),
+                    self.resources.leg_planner,
                 )
+                return plan, window.volumes
             except PlanningTimeoutError as exc:
                 raise PlanningTimeout(str(exc)) from exc
             except ValueError as exc:
@@ -364,6 +388,7 @@ def _document(record: PlanRecord, rendered: render.RenderedPlan | None = None) -
         "city_version": record.city_version,
         "vehicle_id": record.vehicle_id,
         "created_at": record.created_at.isoformat(),
+        "departure_time": json.loads(record.request_json).get("departure_time"),
         "summary": rendered.summary if rendered else json.loads(record.summary_json),
         "unserved": rendered.unserved if rendered else json.loads(record.unserved_json),
         "excluded_stations": json.loads(record.excluded_stations_json),

@@ -185,8 +185,7 @@ def plan_leg_in_window(
     """A leg departing at `departure_s` that keeps out of every restriction active at any
     moment of its flight (with the margin), within `params.time_budget_s`."""
     deadline = time.monotonic() + params.time_budget_s
-    straight = math.dist(start[:2], goal[:2]) + 2.0 * params.max_altitude_m
-    horizon = DETOUR_FACTOR * straight / vehicle.cruise_speed_mps
+    horizon = leg_horizon_s(start, goal, vehicle, params)
     for _ in range(MAX_HORIZON_ROUNDS):
         volumes = active_volumes(restrictions, departure_s, departure_s + horizon)
         remaining = deadline - time.monotonic()
@@ -225,7 +224,7 @@ def plan_deliveries_in_window(
     `leg_planner` is used where no restriction is active. Raises PlanningTimeoutError as
     `plan_deliveries` does."""
     deadline = time.monotonic() + options.time_budget_s
-    horizon = _first_horizon(job, vehicle, params)
+    horizon = plan_horizon_s(job, vehicle, params)
     for _ in range(MAX_HORIZON_ROUNDS):
         volumes = active_volumes(restrictions, departure_s, departure_s + horizon)
         remaining = deadline - time.monotonic()
@@ -249,8 +248,16 @@ def plan_deliveries_in_window(
     )
 
 
-def _first_horizon(job: DeliveryJob, vehicle: Vehicle, params: PlanningParams) -> float:
-    """A guess at the plan's flight time: a round trip to every customer, with detours."""
+def leg_horizon_s(start: Point3, goal: Point3, vehicle: Vehicle, params: PlanningParams) -> float:
+    """The first guess at a leg's flight time: the straight way with detours, climbs
+    included (the window its ends are judged in before it is planned)."""
+    straight = math.dist(start[:2], goal[:2]) + 2.0 * params.max_altitude_m
+    return DETOUR_FACTOR * straight / vehicle.cruise_speed_mps
+
+
+def plan_horizon_s(job: DeliveryJob, vehicle: Vehicle, params: PlanningParams) -> float:
+    """The first guess at a plan's flight time: a round trip to every customer, with
+    detours (the window its stops are judged in before it is planned)."""
     out_and_back = sum(
         2.0 * (math.hypot(c.x_m - job.depot_x_m, c.y_m - job.depot_y_m) + params.max_altitude_m)
         for c in job.customers

@@ -42,7 +42,9 @@ def _plans_of(client: TestClient, job_id: str) -> int:
 
 
 def _strip(plan: dict[str, Any]) -> dict[str, Any]:
-    return {k: v for k, v in plan.items() if k not in ("id", "created_at")}
+    """The plan without what differs between two requests: ids and times (the departure
+    defaults to the moment each is planned)."""
+    return {k: v for k, v in plan.items() if k not in ("id", "created_at", "departure_time")}
 
 
 def test_respond_async_answers_202_and_the_same_plan(client: TestClient) -> None:
