@@ -105,3 +105,24 @@ RESTRICTION_VOLUME4D: dict[str, Any] = {
         }
     ],
 }
+
+AFFECTED_PLANS: dict[str, Any] = {
+    "city_id": "01a27789672fa4d5ab3e098835643559",
+    "restriction_id": "01a2778a0c3e5f8b2d7c41e9a0b3c5d7",
+    "plans": [
+        {
+            "plan_id": "01a27789dd5b9c2f7a41e6b08c3d2f15",
+            "departure_time": "2026-12-20T15:30:00Z",
+            "legs": [
+                {
+                    "trip": 0,
+                    "leg": 1,
+                    "from_id": "d1",
+                    "to_id": "d2",
+                    "departs_at": "2026-12-20T15:31:12Z",
+                    "arrives_at": "2026-12-20T15:32:40Z",
+                }
+            ],
+        }
+    ],
+}

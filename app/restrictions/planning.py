@@ -16,7 +16,7 @@ from app.errors import ErrorItem, InRestrictedAirspace
 from app.planning import coverage_item
 from app.plans.schemas import PlanRequest
 from app.restrictions.repository import RestrictionRepository
-from app.restrictions.service import keep_out_volume
+from app.restrictions.service import core_restriction
 from core import (
     DeliveryJob,
     DeliveryPlan,
@@ -49,14 +49,7 @@ def load_airspace(session: Session, city_id: str) -> CityAirspace:
     """Every restriction of the city (times as Unix seconds), read before planning closes
     the session."""
     records = RestrictionRepository(session).all(city_id)
-    restrictions = tuple(
-        Restriction(
-            keep_out_volume(record),
-            active_from_s=record.valid_from.timestamp() if record.valid_from else float("-inf"),
-            active_until_s=record.valid_until.timestamp() if record.valid_until else float("inf"),
-        )
-        for record in records
-    )
+    restrictions = tuple(core_restriction(record) for record in records)
     labels = {
         r.restriction_id: {"kind": r.kind, "name": r.name, "reason": r.reason} for r in records
     }

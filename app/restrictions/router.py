@@ -23,6 +23,7 @@ from app.restrictions.examples import (
 from app.restrictions.schemas import (
     RESTRICTION_BODY_SCHEMA,
     RESTRICTIONS_BODY_SCHEMA,
+    AffectedPlans,
     RestrictionCollection,
     RestrictionFormat,
     RestrictionOut,
@@ -204,3 +205,17 @@ def delete_restriction(
 ) -> None:
     """Remove a restriction (temporary, or one of the uploaded set; the set's version stays)."""
     restrictions.delete(city_id, restriction_id)
+
+
+@router.get(
+    "/{restriction_id}/affected-plans",
+    operation_id="listAffectedPlans",
+    responses=problem_responses(404),
+)
+def list_affected_plans(
+    city_id: CityId, restriction_id: RestrictionId, restrictions: Restrictions
+) -> AffectedPlans:
+    """The city's stored plans (the latest 1,000) with legs not yet flown at this moment, by
+    their `departure_time` and leg timing, whose paths cross the restriction while it is
+    active: the plans to re-plan (`POST /v1/plans/{id}/replan`)."""
+    return restrictions.affected_plans(city_id, restriction_id)

@@ -11,6 +11,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from app.common.geojson import ALTITUDE_REFERENCE, Geometry
 from app.restrictions.examples import (
+    AFFECTED_PLANS,
     RESTRICTION_COLLECTION,
     RESTRICTION_OUT,
     RESTRICTION_UPLOAD_RESULT,
@@ -125,3 +126,30 @@ class Volume4DOut(BaseModel):
 
     id: str
     volumes: list[dict[str, Any]]
+
+
+class AffectedLeg(BaseModel):
+    trip: int
+    leg: int
+    from_id: str
+    to_id: str
+    departs_at: datetime = Field(description="From the plan's departure_time and leg timing.")
+    arrives_at: datetime
+
+
+class AffectedPlan(BaseModel):
+    plan_id: str
+    departure_time: datetime
+    legs: list[AffectedLeg] = Field(description="Legs not yet flown that cross the restriction.")
+
+
+class AffectedPlans(BaseModel):
+    """Stored plans of the city with legs still ahead that cross the restriction while it is
+    active (its volume grown by each plan's safety distance): re-plan them with
+    `POST /v1/plans/{id}/replan`."""
+
+    model_config = ConfigDict(json_schema_extra={"examples": [AFFECTED_PLANS]})
+
+    city_id: str
+    restriction_id: str
+    plans: list[AffectedPlan]

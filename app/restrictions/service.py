@@ -15,7 +15,7 @@ import shapely
 from shapely.geometry.base import BaseGeometry
 from sqlalchemy.orm import Session
 
-from app.cities.buildings import BuildingService
+from app.cities.buildings import BuildingService, projection_of
 from app.cities.coverage import planning_coverage
 from app.cities.geojson_import import BadFeature, feature_list
 from app.cities.models import City
@@ -43,7 +43,11 @@ from app.restrictions.features import (
 )
 from app.restrictions.models import RestrictionRecord
 from app.restrictions.repository import RestrictionRepository
+from app.restrictions.schedule import city_plans, departure_of, legs_through
 from app.restrictions.schemas import (
+    AffectedLeg,
+    AffectedPlan,
+    AffectedPlans,
     RestrictionCollection,
     RestrictionOut,
     RestrictionProperties,
@@ -142,6 +146,36 @@ class RestrictionService:
         self._city(city_id)
         record = self._record(city_id, restriction_id)
         return Volume4DOut(id=record.restriction_id, volumes=to_volume4d(record, ground_w84_m))
+
+    def affected_plans(self, city_id: str, restriction_id: str) -> AffectedPlans:
+        """The city's stored plans (the latest MAX_PLANS_SCANNED) with legs not yet flown
+        that cross the restriction while it is active: what a dispatcher re-plans."""
+        city = self._city(city_id)
+        restriction = core_restriction(self._record(city_id, restriction_id))
+        projection = projection_of(city)
+        now = utcnow()
+        items = []
+        for record in city_plans(self.session, city_id, self.tenant_id):
+            legs = legs_through(record, restriction, projection, now)
+            if legs:
+                items.append(
+                    AffectedPlan(
+                        plan_id=record.id,
+                        departure_time=departure_of(record),
+                        legs=[
+                            AffectedLeg(
+                                trip=leg.trip,
+                                leg=leg.leg,
+                                from_id=leg.from_id,
+                                to_id=leg.to_id,
+                                departs_at=leg.departs_at,
+                                arrives_at=leg.arrives_at,
+                            )
+                            for leg in legs
+                        ],
+                    )
+                )
+        return AffectedPlans(city_id=city_id, restriction_id=restriction_id, plans=items)
 
     def record(self, city_id: str, restriction_id: str) -> RestrictionRecord:
         """The stored restriction of the tenant's city (404 for either missing)."""
@@ -293,18 +327,10 @@ def keep_out_volume(record: RestrictionRecord) -> KeepOutVolume:
     )
 
 
-def core_restrictions(session: Session, city_id: str) -> list[Restriction]:
-    """Every restriction of the city as the planner takes them (times in Unix seconds)."""
-    return [
-        Restriction(
-            keep_out_volume(record),
-            active_from_s=record.valid_from.timestamp() if record.valid_from else float("-inf"),
-            active_until_s=record.valid_until.timestamp() if record.valid_until else float("inf"),
-        )
-        for record in RestrictionRepository(session).all(city_id)
-    ]
-
-
-def describe(records: Sequence[RestrictionRecord]) -> dict[str, dict[str, Any]]:
-    """Name and reason of each restriction by id, for answers that name what was avoided."""
-    return {r.restriction_id: {"name": r.name, "reason": r.reason, "kind": r.kind} for r in records}
+def core_restriction(record: RestrictionRecord) -> Restriction:
+    """The restriction as the planner takes it (times in Unix seconds)."""
+    return Restriction(
+        keep_out_volume(record),
+        active_from_s=record.valid_from.timestamp() if record.valid_from else float("-inf"),
+        active_until_s=record.valid_until.timestamp() if record.valid_until else float("inf"),
+    )

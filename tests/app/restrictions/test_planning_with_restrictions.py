@@ -127,3 +127,27 @@ def test_a_delivery_inside_an_active_no_fly_volume_is_refused(
     _restrict(client, city, circle(180, -50, 20, "zone"))
     body = assert_problem(client.post("/v1/plans", json=_plan(city)), 422, "in_restricted_airspace")
     assert [(e["index"], e["id"]) for e in body["errors"]] == [(0, "zone")]
+
+
+def test_affected_plans_lists_legs_still_ahead_through_a_new_restriction(
+    client: TestClient, city: dict[str, Any]
+) -> None:
+    future = client.post("/v1/plans", json=_plan(city, departure_time="2030-06-01T13:00:00Z"))
+    flown = client.post("/v1/plans", json=_plan(city, departure_time="2020-06-01T13:00:00Z"))
+    assert future.status_code == flown.status_code == 201
+    url = f"/v1/cities/{city['city_id']}/restrictions"
+    on_the_way = client.post(url, json=circle(0, -50, 25)).json()["id"]
+    elsewhere = client.post(url, json=circle(150, 150, 10)).json()["id"]
+    later = client.post(url, json=circle(0, -50, 25, valid_from="2031-01-01T00:00:00Z"))
+    affected = client.get(f"{url}/{on_the_way}/affected-plans")
+    assert affected.status_code == 200, affected.text
+    [plan] = affected.json()["plans"]
+    assert plan["plan_id"] == future.json()["id"]
+    assert {(leg["from_id"], leg["to_id"]) for leg in plan["legs"]} <= {
+        ("depot", "east"),
+        ("east", "depot"),
+    }
+    assert plan["legs"] and plan["legs"][0]["departs_at"] >= "2030-06-01T13:00:00Z"
+    assert client.get(f"{url}/{elsewhere}/affected-plans").json()["plans"] == []
+    assert client.get(f"{url}/{later.json()['id']}/affected-plans").json()["plans"] == []
+    assert_problem(client.get(f"{url}/nope/affected-plans"), 404, "restriction_not_found")
