@@ -34,6 +34,7 @@ from app.paths.router import router as paths_router
 from app.plans.router import router as plans_router
 from app.problems.router import router as problems_router
 from app.resources import Resources, build_resources
+from app.restrictions.router import replan_router
 from app.restrictions.router import router as restrictions_router
 from app.settings import Settings
 from app.vehicles.router import router as vehicles_router
@@ -127,6 +128,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         cities_router,
         stations_router,
         restrictions_router,
+        replan_router,
         vehicles_router,
         paths_router,
         plans_router,

@@ -7,7 +7,7 @@ from app.db.base import Base
 from app.idempotency.models import IdempotencyRecord
 from app.jobs.models import CallbackSecret, PlanJob
 from app.plans.models import PlanRecord
-from app.restrictions.models import RestrictionRecord, RestrictionSet
+from app.restrictions.models import PlanReplacement, RestrictionRecord, RestrictionSet
 from app.vehicles.models import VehicleRecord
 
 __all__ = [
@@ -21,6 +21,7 @@ __all__ = [
     "IdempotencyRecord",
     "PlanJob",
     "PlanRecord",
+    "PlanReplacement",
     "RestrictionRecord",
     "RestrictionSet",
     "Tenant",

@@ -30,8 +30,11 @@ from core import DEFAULT_METHOD, METHODS, VEHICLE_BOUNDS
 PlanStatus = Literal["complete", "partial", "infeasible"]
 StopKind = Literal["depot", "customer", "charging_station"]
 """The API's names of the core's stop kinds (`app.plans.render.STOP_KINDS`)."""
-UnservedReason = Literal["payload_too_heavy", "unreachable", "in_safety_zone", "no_leg"]
-"""The core's reasons (`core.routing.solution.UnservedReason`)."""
+UnservedReason = Literal[
+    "payload_too_heavy", "unreachable", "in_safety_zone", "no_leg", "in_restricted_airspace"
+]
+"""The core's reasons (`core.routing.solution.UnservedReason`), and a re-plan's
+`in_restricted_airspace` (a delivery inside a no-fly volume active from the re-plan on)."""
 
 
 class Delivery(BaseModel):
@@ -107,7 +110,8 @@ class UnservedDelivery(BaseModel):
     reason: UnservedReason = Field(
         description="payload_too_heavy: heavier than the vehicle carries; unreachable: beyond "
         "the battery, even via stations; in_safety_zone: inside a building's safety zone; "
-        "no_leg: no safe leg to or from it."
+        "no_leg: no safe leg to or from it; in_restricted_airspace (re-plans): inside a no-fly "
+        "volume active from the re-plan on."
     )
     message: str
 

@@ -126,3 +126,23 @@ AFFECTED_PLANS: dict[str, Any] = {
         }
     ],
 }
+
+REPLAN_REQUEST: dict[str, Any] = {
+    "position": [24.9379, 60.1697, 60.0],
+    "time": "2026-12-20T15:34:00Z",
+    "completed_stop_ids": ["d1"],
+}
+
+REPLAN_CHANGES: dict[str, Any] = {
+    "stops_moved": ["d2"],
+    "legs_rerouted": [],
+    "legs_added": ["position->depot", "depot->d2"],
+    "newly_unserved": [
+        {
+            "id": "d3",
+            "reason": "in_restricted_airspace",
+            "message": "inside restriction 'fire' (or within 5 m of it), active from the "
+            "re-plan on",
+        }
+    ],
+}

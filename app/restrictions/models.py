@@ -49,3 +49,20 @@ class RestrictionRecord(CreatedAtMixin, Base):
     valid_until: Mapped[datetime | None] = mapped_column(UTCDateTime())
     geometry_json: Mapped[str] = mapped_column(Text)
     footprint_wkb: Mapped[bytes] = mapped_column(LargeBinary)
+
+
+class PlanReplacement(CreatedAtMixin, Base):
+    """A plan made by re-planning another in flight: what it replaces, what the vehicle
+    reported and what changed."""
+
+    __tablename__ = "plan_replacements"
+
+    plan_id: Mapped[str] = mapped_column(
+        String(ID_LENGTH), ForeignKey("plans.id", ondelete="CASCADE"), primary_key=True
+    )
+    replaces_plan_id: Mapped[str] = mapped_column(
+        String(ID_LENGTH), ForeignKey("plans.id", ondelete="CASCADE"), index=True
+    )
+    reported_position_json: Mapped[str] = mapped_column(Text)
+    reported_at: Mapped[datetime] = mapped_column(UTCDateTime())
+    changes_json: Mapped[str] = mapped_column(Text)

@@ -8,11 +8,11 @@ from typing import Annotated, Any
 from fastapi import APIRouter, Depends, Header, Path, Query, Request, Response, status
 from fastapi.concurrency import run_in_threadpool
 
-from app.auth.deps import OperatorPrincipal, ReaderPrincipal
+from app.auth.deps import DispatcherPrincipal, OperatorPrincipal, ReaderPrincipal
 from app.common.etag import parse_if_match, version_etag
 from app.common.json_body import decode_json, decode_upload
 from app.common.responses import GeoJSONResponse, created
-from app.deps import ResourcesDep, SessionDep
+from app.deps import ArrivedDep, ResourcesDep, SessionDep
 from app.errors import UnprocessableError, problem_responses
 from app.ops.body_limit import upload_file
 from app.restrictions.examples import (
@@ -20,10 +20,13 @@ from app.restrictions.examples import (
     RESTRICTIONS_UPLOAD,
     TEMPORARY_RESTRICTION,
 )
+from app.restrictions.replan import ReplanService
 from app.restrictions.schemas import (
     RESTRICTION_BODY_SCHEMA,
     RESTRICTIONS_BODY_SCHEMA,
     AffectedPlans,
+    ReplanOut,
+    ReplanRequest,
     RestrictionCollection,
     RestrictionFormat,
     RestrictionOut,
@@ -219,3 +222,40 @@ def list_affected_plans(
     their `departure_time` and leg timing, whose paths cross the restriction while it is
     active: the plans to re-plan (`POST /v1/plans/{id}/replan`)."""
     return restrictions.affected_plans(city_id, restriction_id)
+
+
+replan_router = APIRouter(prefix="/v1/plans", tags=["plans"])
+
+
+def replan_service(
+    session: SessionDep,
+    resources: ResourcesDep,
+    principal: DispatcherPrincipal,
+    arrived_s: ArrivedDep,
+) -> ReplanService:
+    return ReplanService(session, resources, principal.tenant_id, arrived_s)
+
+
+@replan_router.post(
+    "/{plan_id}/replan",
+    operation_id="replanPlan",
+    status_code=status.HTTP_201_CREATED,
+    responses={
+        **created("The new plan; `Location` is its URL.", "/v1/plans/{plan_id}"),
+        **problem_responses(404, 409, 422, 503),
+    },
+)
+def replan_plan(
+    plan_id: Annotated[str, Path(max_length=64)],
+    body: ReplanRequest,
+    response: Response,
+    replans: Annotated[ReplanService, Depends(replan_service)],
+) -> ReplanOut:
+    """Re-plan a plan in flight around the restrictions active now: a new plan
+    (`replaces_plan_id`) that keeps the legs flown up to the last completed delivery exactly,
+    flies the vehicle from `position` back to the depot, and plans every delivery not yet
+    made afresh from there. `changes` lists deliveries moved, legs re-routed and deliveries
+    now unserved with the reason."""
+    answer = replans.replan(plan_id, body)
+    response.headers["Location"] = f"/v1/plans/{answer['id']}"
+    return ReplanOut.model_validate(answer)

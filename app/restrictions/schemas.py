@@ -5,13 +5,18 @@ from __future__ import annotations
 
 import enum
 from datetime import datetime
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import AwareDatetime, BaseModel, ConfigDict, Field
 
-from app.common.geojson import ALTITUDE_REFERENCE, Geometry
+from app.common.geojson import ALTITUDE_REFERENCE, Geometry, Position
+from app.common.text import SafeName
+from app.plans.examples import PLAN_OUT
+from app.plans.schemas import PlanOut, UnservedDelivery
 from app.restrictions.examples import (
     AFFECTED_PLANS,
+    REPLAN_CHANGES,
+    REPLAN_REQUEST,
     RESTRICTION_COLLECTION,
     RESTRICTION_OUT,
     RESTRICTION_UPLOAD_RESULT,
@@ -153,3 +158,43 @@ class AffectedPlans(BaseModel):
     city_id: str
     restriction_id: str
     plans: list[AffectedPlan]
+
+
+class ReplanRequest(BaseModel):
+    """Where the vehicle is, when, and which deliveries it has made."""
+
+    model_config = ConfigDict(
+        extra="forbid", allow_inf_nan=False, json_schema_extra={"examples": [REPLAN_REQUEST]}
+    )
+
+    position: Position = Field(description="The vehicle now: [lon, lat] or [lon, lat, height].")
+    time: AwareDatetime = Field(description="When it was there (RFC 3339 with a zone).")
+    completed_stop_ids: list[Annotated[SafeName, Field(min_length=1, max_length=200)]] = Field(
+        default=[],
+        max_length=1000,
+        description="Deliveries made, the first ones of the plan's flight order.",
+    )
+
+
+class ReplanChanges(BaseModel):
+    stops_moved: list[str] = Field(description="Deliveries now reached from another stop.")
+    legs_rerouted: list[str] = Field(description="`from->to`: the same stops, another path.")
+    legs_added: list[str] = Field(description="`from->to` legs the old plan did not have.")
+    newly_unserved: list[UnservedDelivery] = Field(description="Deliveries dropped, and why.")
+
+
+class ReplanOut(PlanOut):
+    model_config = ConfigDict(
+        json_schema_extra={
+            "examples": [
+                {
+                    **PLAN_OUT,
+                    "replaces_plan_id": "01a27789dd5b9c2f7a41e6b08c3d2f15",
+                    "changes": REPLAN_CHANGES,
+                }
+            ]
+        }
+    )
+
+    replaces_plan_id: str
+    changes: ReplanChanges

@@ -29,6 +29,9 @@ class UnservedReason(enum.StrEnum):
     UNREACHABLE = "unreachable"
     IN_SAFETY_ZONE = "in_safety_zone"
     NO_LEG = "no_leg"
+    IN_RESTRICTED_AIRSPACE = "in_restricted_airspace"
+    """Inside a no-fly volume active while it would be served: decided by a re-plan in
+    flight (the service), which cannot refuse a delivery already promised."""
 
 
 @dataclass(frozen=True)

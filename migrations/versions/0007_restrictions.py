@@ -62,9 +62,38 @@ def upgrade() -> None:
     )
     with op.batch_alter_table("restrictions", schema=None) as batch_op:
         batch_op.create_index("ix_restrictions_city_id", ["city_id"], unique=False)
+    op.create_table(
+        "plan_replacements",
+        sa.Column("plan_id", sa.String(length=32), nullable=False),
+        sa.Column("replaces_plan_id", sa.String(length=32), nullable=False),
+        sa.Column("reported_position_json", sa.Text(), nullable=False),
+        sa.Column("reported_at", sa.DateTime(timezone=True), nullable=False),
+        sa.Column("changes_json", sa.Text(), nullable=False),
+        sa.Column("created_at", sa.DateTime(timezone=True), nullable=False),
+        sa.ForeignKeyConstraint(
+            ["plan_id"],
+            ["plans.id"],
+            name=op.f("fk_plan_replacements_plan_id_plans"),
+            ondelete="CASCADE",
+        ),
+        sa.ForeignKeyConstraint(
+            ["replaces_plan_id"],
+            ["plans.id"],
+            name=op.f("fk_plan_replacements_replaces_plan_id_plans"),
+            ondelete="CASCADE",
+        ),
+        sa.PrimaryKeyConstraint("plan_id", name=op.f("pk_plan_replacements")),
+    )
+    with op.batch_alter_table("plan_replacements", schema=None) as batch_op:
+        batch_op.create_index(
+            "ix_plan_replacements_replaces_plan_id", ["replaces_plan_id"], unique=False
+        )
 
 
 def downgrade() -> None:
+    with op.batch_alter_table("plan_replacements", schema=None) as batch_op:
+        batch_op.drop_index("ix_plan_replacements_replaces_plan_id")
+    op.drop_table("plan_replacements")
     with op.batch_alter_table("restrictions", schema=None) as batch_op:
         batch_op.drop_index("ix_restrictions_city_id")
     op.drop_table("restrictions")

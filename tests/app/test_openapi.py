@@ -158,6 +158,6 @@ def test_every_created_answer_declares_location() -> None:
         for path, method, operation in _operations(document)
         if "201" in operation["responses"]
     ]
-    assert len(created) == 5
+    assert len(created) == 6
     for path, response in created:
         assert response["headers"]["Location"]["required"] is True, path
