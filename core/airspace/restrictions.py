@@ -19,6 +19,7 @@ Whether a returned path enters a volume at all (no pad: the volume itself) is ju
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 from collections.abc import Sequence
@@ -153,6 +154,13 @@ class _Prisms:
         return [int(i) for i in candidates[band][hit]]
 
 
+@functools.lru_cache(maxsize=16)
+def _prisms(volumes: tuple[KeepOutVolume, ...], pad_m: float) -> _Prisms:
+    """The grown volumes of one set, built once: a plan's legs, and a benchmark's, share
+    them (growing and indexing a hundred outlines costs more than checking a leg)."""
+    return _Prisms(volumes, pad_m)
+
+
 class VolumeKeepOut:
     """A set of keep-out volumes as the checker's `KeepOut` (`core.airspace.checker`):
     samples keep `pad_m` from every volume, waypoints and segments `pad_m +
@@ -169,8 +177,8 @@ class VolumeKeepOut:
             raise ValueError(f"pad_m must be finite and >= 0, got {pad_m!r}")
         self.volumes = tuple(volumes)
         self.pad_m = pad_m
-        self._samples = _Prisms(self.volumes, pad_m)
-        self._segments = _Prisms(self.volumes, pad_m + SEGMENT_EXTRA_M)
+        self._samples = _prisms(self.volumes, pad_m)
+        self._segments = _prisms(self.volumes, pad_m + SEGMENT_EXTRA_M)
         self._corner_volumes = self._near(leg)
 
     def _near(self, leg: tuple[Point2, Point2] | None) -> list[int]:
@@ -203,14 +211,9 @@ class VolumeKeepOut:
         prisms = self._segments
         found: list[Point2] = []
         for i in self._corner_volumes:
-            if not prisms.floor_m[i] <= altitude_m <= prisms.ceiling_m[i]:
-                continue
-            outline = shapely.buffer(
-                prisms.footprints[i], margin_m, join_style="mitre", mitre_limit=3.0
-            )
-            for part in shapely.get_parts(outline).tolist():
-                ring = shapely.get_coordinates(part.exterior)[:-1]
-                found.extend((float(x), float(y)) for x, y in ring)
+            if prisms.floor_m[i] <= altitude_m <= prisms.ceiling_m[i]:
+                for part in shapely.get_parts(prisms.footprints[i]).tolist():
+                    found.extend(_octagon(part, margin_m))
         return found
 
     # -- what the leg was kept out of, for the answer ----------------------------------------
@@ -221,6 +224,26 @@ class VolumeKeepOut:
         for a, b in itertools.pairwise(points):
             hit.update(self._samples.segment_hits(a, b))
         return [self.volumes[i].id for i in sorted(hit)]
+
+
+_OCTAGON = np.array(
+    [(math.cos(k * math.pi / 4), math.sin(k * math.pi / 4)) for k in range(8)], dtype=float
+)
+
+
+def _octagon(part: Polygon, margin_m: float) -> list[Point2]:
+    """The vertices of the octagon whose sides are the outline's support lines in eight
+    directions pushed out by `margin_m`: it holds the outline grown by `margin_m`, and each
+    vertex lies at least `margin_m` from the outline (on two of those lines). Eight nodes
+    round a volume, whatever its vertex count (a circle has 32)."""
+    xy = shapely.get_coordinates(part.exterior)
+    support = (xy @ _OCTAGON.T).max(axis=0) + margin_m
+    corners = []
+    for k in range(8):
+        n1, n2 = _OCTAGON[k], _OCTAGON[(k + 1) % 8]
+        vertex = np.linalg.solve(np.array([n1, n2]), np.array([support[k], support[(k + 1) % 8]]))
+        corners.append((float(vertex[0]), float(vertex[1])))
+    return corners
 
 
 def entered_volumes(samples: FloatArray, volumes: Sequence[KeepOutVolume]) -> list[str]:
@@ -235,8 +258,10 @@ def entered_volumes(samples: FloatArray, volumes: Sequence[KeepOutVolume]) -> li
         return []
     a = points[:-1] if len(points) > 1 else points
     b = points[1:] if len(points) > 1 else points
+    track = shapely.linestrings(points[:, :2]) if len(points) > 1 else shapely.points(points[0, :2])
+    near = shapely.intersects(np.array([v.footprint for v in volumes], dtype=object), track)
     entered: list[str] = []
-    for volume in volumes:
+    for volume in (v for v, hit in zip(volumes, near.tolist(), strict=True) if hit):
         # A floor on the ground holds the ground: a sample at z = 0 inside is inside.
         lo = volume.floor_m + _BOUNDARY_M if volume.floor_m > 0 else -math.inf
         hi = volume.ceiling_m - _BOUNDARY_M

@@ -26,6 +26,8 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
+import shapely
+
 from core.airspace.checker import hard_margin_m
 from core.airspace.obstacles import ObstacleIndex
 from core.airspace.restrictions import (
@@ -95,6 +97,10 @@ def plan_restricted_leg(
     if not volumes:
         return plan_leg(start, goal, obstacles, vehicle, params, payload_kg)
     deadline = time.monotonic() + params.time_budget_s
+    capped = _under_volumes_over_ends(params, volumes, start, goal)
+    if isinstance(capped, LegFailure):
+        return capped
+    params = capped
     keep = VolumeKeepOut(volumes, params.safety_distance_m, leg=(start[:2], goal[:2]))
     cruise = params.cruise_altitude_m
     crossed = keep.crossed_by(
@@ -117,12 +123,54 @@ def plan_restricted_leg(
     return last
 
 
+def _vertical_clearance_m(params: PlanningParams) -> float:
+    """How far under a floor or over a ceiling a cruise altitude stays: the segments' pad,
+    the samples' chord margin and a step."""
+    return (
+        params.safety_distance_m
+        + SEGMENT_EXTRA_M
+        + hard_margin_m(params.sample_step_m)
+        + ALTITUDE_STEP_M
+    )
+
+
+def _under_volumes_over_ends(
+    params: PlanningParams, volumes: Sequence[KeepOutVolume], start: Point3, goal: Point3
+) -> PlanningParams | LegFailure:
+    """The leg's parameters with the ceiling lowered under every volume over its start or
+    goal: the climb over the start and the descent over the goal are vertical there (and the
+    search may end anywhere over the goal), so nothing of the leg may fly higher; a failure
+    when that leaves no room to fly at all."""
+    clearance = _vertical_clearance_m(params)
+    reach = params.safety_distance_m + SEGMENT_EXTRA_M
+    over = [
+        v
+        for v in volumes
+        for end in (start, goal)
+        if v.footprint.distance(shapely.Point(end[0], end[1])) <= reach
+    ]
+    if not over:
+        return params
+    lowest = min(over, key=lambda v: v.floor_m)
+    cap = math.floor(lowest.floor_m - clearance)
+    if cap < PLANNING_BOUNDS["cruise_altitude_m"].minimum:
+        return LegFailure(
+            FailureReason.BLOCKED,
+            f"restricted airspace {lowest.id!r} starts {lowest.floor_m:g} m over an end of the "
+            "leg: no room to take off or land under it",
+        )
+    return replace(
+        params,
+        cruise_altitude_m=min(params.cruise_altitude_m, cap),
+        max_altitude_m=min(params.max_altitude_m, cap),
+    )
+
+
 def _altitudes(params: PlanningParams, crossed: Sequence[KeepOutVolume]) -> list[float]:
     """Cruise altitudes that pass under every crossed volume (below the lowest floor) or over
     every one (above the highest ceiling), within the planning bounds and the leg's ceiling:
     under first (a shorter climb)."""
-    clearance = params.safety_distance_m + SEGMENT_EXTRA_M + hard_margin_m(params.sample_step_m)
-    clearance += ALTITUDE_STEP_M
+    clearance = _vertical_clearance_m(params)
     lowest = PLANNING_BOUNDS["cruise_altitude_m"].minimum
     found: list[float] = []
     under = min(v.floor_m for v in crossed) - clearance
