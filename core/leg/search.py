@@ -57,6 +57,8 @@ MAX_CLUSTER_ROUNDS = 6
 """How many times a cluster may grow by the neighbours its fly-around points fall into."""
 MAX_PENDING = 16
 """Deepest pending stack: deeper means the search is circling, not progressing."""
+KEEP_OUT_CANDIDATES = 2
+"""Waypoints round a keep-out tried from one state (see `_keep_out_candidates`)."""
 
 
 @dataclass(frozen=True)
@@ -378,6 +380,28 @@ class LegSearch:
             children.append(child)
         return children
 
+    def _keep_out_candidates(self, state: _State, target: Point3) -> list[_State]:
+        """Waypoints round a keep-out in the way: its corners at the current height (the
+        checker's nodes of the visibility graph), the KEEP_OUT_CANDIDATES that make the
+        shortest way on through them first."""
+        if len(state.pending) >= MAX_PENDING:
+            return []
+        p, z = state.position, state.position[2]
+        corners = self.checker.keep_out_corners(z, TANGENT_CLEARANCE_M)
+        corners.sort(key=lambda c: math.dist(p[:2], c) + math.dist(c, target[:2]))
+        children = []
+        for x, y in corners:
+            waypoint = (x, y, z)
+            if math.dist(p[:2], (x, y)) < 1e-6 or not self.checker.point_clear(waypoint):
+                continue
+            decision = Decision(
+                DecisionAction.FLY_AROUND, None, f"round restricted airspace at {z:.1f} m"
+            )
+            children.append(self._push_targets(state, (waypoint,), decision))
+            if len(children) == KEEP_OUT_CANDIDATES:
+                break
+        return children
+
     def _push_targets(
         self, state: _State, points: tuple[Point3, ...], decision: Decision
     ) -> _State:
@@ -513,7 +537,7 @@ class LegSearch:
             if exact is not None:
                 return self._exact_candidates(state, target, exact)
             if not self.checker.keep_out_clear(polyline):
-                return []  # no tangent waypoints round a keep-out (yet): a dead end
+                return self._keep_out_candidates(state, target)
             energy = self._energy(polyline)
             child = _State(
                 target,
