@@ -135,9 +135,6 @@ class RestrictionService:
             features=[restriction_out(r, now) for r in self.restrictions.all(city_id)],
         )
 
-    def version(self, city_id: str) -> int:
-        return self.restrictions.version(city_id)
-
     def get(self, city_id: str, restriction_id: str) -> RestrictionOut:
         self._city(city_id)
         return restriction_out(self._record(city_id, restriction_id), utcnow())
@@ -176,11 +173,6 @@ class RestrictionService:
                     )
                 )
         return AffectedPlans(city_id=city_id, restriction_id=restriction_id, plans=items)
-
-    def record(self, city_id: str, restriction_id: str) -> RestrictionRecord:
-        """The stored restriction of the tenant's city (404 for either missing)."""
-        self._city(city_id)
-        return self._record(city_id, restriction_id)
 
     # -- helpers ------------------------------------------------------------------------------
     def _city(self, city_id: str) -> City:

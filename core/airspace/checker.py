@@ -101,8 +101,8 @@ class KeepOut(Protocol):
     window in which it is flown, and for the outside of a city's coverage area (nothing the
     service was not told about is free air). The checker asks every keep-out after the
     envelopes, in each of its three rules; the visibility graph takes `corners` as nodes, so
-    the fallback can route round one. The tangent waypoint search makes no waypoints round a
-    keep-out yet: a segment one blocks is a dead end there, and the fallback takes over.
+    the fallback can route round one. The tangent waypoint search takes the corners nearest
+    the way on as waypoints where a keep-out blocks a segment (`core.leg.search`).
     """
 
     def point_clear(self, point: Point3) -> bool:

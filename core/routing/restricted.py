@@ -91,7 +91,7 @@ def plan_restricted_leg(
     payload_kg: float,
     volumes: Sequence[KeepOutVolume],
 ) -> LegResult | LegFailure:
-    """`plan_leg` keeping out of `volumes` (the samples keep the safety distance from each):
+    """`plan_leg` keeping out of `volumes` (the path keeps the safety distance from each):
     at the cruise altitudes that pass under or over the volumes the straight way crosses,
     then at the requested one; the first leg found is returned, naming the volumes avoided."""
     if not volumes:
@@ -101,7 +101,10 @@ def plan_restricted_leg(
     if isinstance(capped, LegFailure):
         return capped
     params = capped
-    keep = VolumeKeepOut(volumes, params.safety_distance_m, leg=(start[:2], goal[:2]))
+    # The samples keep the safety distance and the chord margin: the polyline between two
+    # of them comes no closer than the safety distance (what the verifiers hold it to).
+    pad = params.safety_distance_m + hard_margin_m(params.sample_step_m)
+    keep = VolumeKeepOut(volumes, pad, leg=(start[:2], goal[:2]))
     cruise = params.cruise_altitude_m
     crossed = keep.crossed_by(
         [start, (start[0], start[1], cruise), (goal[0], goal[1], cruise), goal]
@@ -142,7 +145,7 @@ def _under_volumes_over_ends(
     search may end anywhere over the goal), so nothing of the leg may fly higher; a failure
     when that leaves no room to fly at all."""
     clearance = _vertical_clearance_m(params)
-    reach = params.safety_distance_m + SEGMENT_EXTRA_M
+    reach = params.safety_distance_m + hard_margin_m(params.sample_step_m) + SEGMENT_EXTRA_M
     over = [
         v
         for v in volumes
