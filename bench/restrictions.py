@@ -20,6 +20,7 @@ import argparse
 import math
 import statistics
 import time
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
@@ -129,6 +130,7 @@ def main() -> None:
     )
     free_s, kept_s = [], []
     free_failed = kept_failed = through = crossing = 0
+    reasons: Counter[str] = Counter()
     for start, goal in legs:
         began = time.perf_counter()
         free = plan_leg(start, goal, index, vehicle, params)
@@ -139,6 +141,7 @@ def main() -> None:
         free_failed += not isinstance(free, LegResult)
         if not isinstance(kept, LegResult):
             kept_failed += 1
+            reasons[kept.reason.value] += 1
             continue
         active = active_volumes(restrictions, 0.0, kept.duration_s, margin_s=0.0)
         through += bool(entered_volumes(kept.samples, active))
@@ -149,7 +152,7 @@ def main() -> None:
         f"without: median {free_median * 1e3:.1f} ms, p95 {_p95(free_s) * 1e3:.1f} ms, "
         f"{free_failed} failed\n"
         f"with:    median {kept_median * 1e3:.1f} ms, p95 {_p95(kept_s) * 1e3:.1f} ms, "
-        f"{kept_failed} failed\n"
+        f"{kept_failed} failed ({', '.join(f'{k} {v}' for k, v in reasons.most_common())})\n"
         f"median ratio {kept_median / free_median:.2f} (target <= 1.5); "
         f"{crossing} of the unrestricted paths cross an active volume; "
         f"returned paths through an active volume: {through} (target 0)"
