@@ -13,6 +13,9 @@ here only (a test enforces that too); the subpackages are the core's own busines
 - The independent checks: `verify_path` and `violations` against the real prisms (shapely),
   and `fcl_check` / `fcl_violations` on a second engine (python-fcl, `core.verify_fcl`);
   every returned path passes both.
+- Restrictions: `Restriction` (a `KeepOutVolume` and when it is active); legs and plans that
+  keep out of the volumes active while they are flown (`plan_leg_in_window`,
+  `plan_deliveries_in_window`, `core.routing.restricted`).
 - Coverage: the area outside which nothing is known (`core.airspace.coverage`).
 - Missions an autopilot flies: `build_mission`, safe thinning (`core.mission`).
 """
@@ -21,6 +24,14 @@ from core.airspace.checker import AirspaceChecker, KeepOut, Margins, hard_margin
 from core.airspace.coverage import Coverage, building_coverage, path_exit, points_outside, polygonal
 from core.airspace.envelope import Envelope, fit_envelope, fit_envelopes
 from core.airspace.obstacles import EnvelopeLayer, ObstacleIndex, building_envelopes
+from core.airspace.restrictions import (
+    RESTRICTION_TIME_MARGIN_S,
+    Restriction,
+    VolumeKeepOut,
+    active_volumes,
+    entered_volumes,
+    volume_holding,
+)
 from core.airspace.stops import StopCheck, check_stop
 from core.energy import energy_rates, path_energy_wh, path_length_m
 from core.leg.limits import MAX_LEG_SAMPLES, MAX_PATH_STRETCH, TURN_ALLOWANCE
@@ -75,6 +86,14 @@ from core.routing import (
     plan_deliveries,
 )
 from core.routing.plan import LegPlanner
+from core.routing.restricted import (
+    Restricted,
+    leg_horizon_s,
+    plan_deliveries_in_window,
+    plan_horizon_s,
+    plan_leg_in_window,
+    restricted_leg_planner,
+)
 from core.verify import PrismSet, verify_path, violations
 from core.verify_fcl import FclReport, fcl_check, fcl_scene_for, fcl_violations
 
@@ -85,6 +104,7 @@ __all__ = [
     "MAX_PATH_STRETCH",
     "METHODS",
     "PLANNING_BOUNDS",
+    "RESTRICTION_TIME_MARGIN_S",
     "TURN_ALLOWANCE",
     "VEHICLE_BOUNDS",
     "WINCH_RATE_MPS",
@@ -123,6 +143,8 @@ __all__ = [
     "PlanningTimeoutError",
     "PrismSet",
     "ReleaseMechanism",
+    "Restricted",
+    "Restriction",
     "RoutingOptions",
     "Stop",
     "StopCheck",
@@ -135,25 +157,34 @@ __all__ = [
     "Unserved",
     "UnservedReason",
     "Vehicle",
+    "VolumeKeepOut",
+    "active_volumes",
     "build_mission",
     "building_coverage",
     "building_envelopes",
     "check_stop",
     "energy_rates",
+    "entered_volumes",
     "fcl_check",
     "fcl_scene_for",
     "fcl_violations",
     "fit_envelope",
     "fit_envelopes",
     "hard_margin_m",
+    "leg_horizon_s",
     "path_energy_wh",
     "path_exit",
     "path_length_m",
     "plan_deliveries",
+    "plan_deliveries_in_window",
+    "plan_horizon_s",
     "plan_leg",
+    "plan_leg_in_window",
     "points_outside",
     "polygonal",
     "pull_taut",
+    "restricted_leg_planner",
     "verify_path",
     "violations",
+    "volume_holding",
 ]
