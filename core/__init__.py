@@ -7,7 +7,8 @@ here only (a test enforces that too); the subpackages are the core's own busines
 - One leg: `plan_leg(start, goal, obstacles, vehicle, params, payload_kg)` -> `LegResult` or
   `LegFailure` (`core.leg`).
 - Many stops: `plan_deliveries(job, obstacles, vehicle, params, options)` -> `DeliveryPlan`
-  (`core.routing`).
+  (`core.routing`); a fleet with clock time: `plan_fleet(job, obstacles, params, options)` ->
+  `FleetPlan`.
 - The sky: `ObstacleIndex(buildings)`, built once per set of buildings; `AirspaceChecker`, the
   one rule of what is clear (`core.airspace`); `check_stop`, whether a point is usable as a stop.
 - The independent check: `verify_path` and `violations` against the real prisms.
@@ -58,24 +59,38 @@ from core.model import (
 )
 from core.routing import (
     DEFAULT_METHOD,
+    DEFAULT_RESERVE_FRACTION,
     METHODS,
     ChargingStation,
     Customer,
     DeliveryJob,
     DeliveryPlan,
+    DispatchDepot,
+    DispatchJob,
+    DispatchOptions,
+    DispatchStation,
+    Drone,
+    DronePlan,
+    FleetPlan,
+    Objective,
     RoutingOptions,
     Stop,
     StopKind,
+    TimedCustomer,
+    TimedStop,
+    TimedTrip,
     Trip,
     Unserved,
     UnservedReason,
     plan_deliveries,
+    plan_fleet,
 )
 from core.routing.plan import LegPlanner
 from core.verify import PrismSet, verify_path, violations
 
 __all__ = [
     "DEFAULT_METHOD",
+    "DEFAULT_RESERVE_FRACTION",
     "MAX_ALTITUDE_M",
     "METHODS",
     "PLANNING_BOUNDS",
@@ -93,9 +108,16 @@ __all__ = [
     "DecisionAction",
     "DeliveryJob",
     "DeliveryPlan",
+    "DispatchDepot",
+    "DispatchJob",
+    "DispatchOptions",
+    "DispatchStation",
+    "Drone",
+    "DronePlan",
     "Envelope",
     "EnvelopeLayer",
     "FailureReason",
+    "FleetPlan",
     "FloatArray",
     "ItemKind",
     "KeepOut",
@@ -109,6 +131,7 @@ __all__ = [
     "MissionOptions",
     "MissionStop",
     "MissionStopKind",
+    "Objective",
     "ObstacleIndex",
     "OutOfRangeError",
     "PlanningParams",
@@ -122,6 +145,9 @@ __all__ = [
     "Strategy",
     "ThinningError",
     "ThinningOptions",
+    "TimedCustomer",
+    "TimedStop",
+    "TimedTrip",
     "Trip",
     "UnsafePathError",
     "Unserved",
@@ -139,6 +165,7 @@ __all__ = [
     "path_exit",
     "path_length_m",
     "plan_deliveries",
+    "plan_fleet",
     "plan_leg",
     "points_outside",
     "polygonal",

@@ -6,6 +6,21 @@ estimates, flies every leg with the 3D leg planner and repairs until the battery
 """
 
 from core.routing.engine import DEFAULT_METHOD, METHODS, solve
+from core.routing.fleet import plan_fleet
+from core.routing.fleet_types import (
+    DEFAULT_RESERVE_FRACTION,
+    DispatchDepot,
+    DispatchJob,
+    DispatchOptions,
+    DispatchStation,
+    Drone,
+    DronePlan,
+    FleetPlan,
+    Objective,
+    TimedCustomer,
+    TimedStop,
+    TimedTrip,
+)
 from core.routing.plan import plan_deliveries
 from core.routing.problem import RoutingProblem
 from core.routing.solution import EngineSolution, UnservedNode
@@ -24,20 +39,33 @@ from core.routing.types import (
 
 __all__ = [
     "DEFAULT_METHOD",
+    "DEFAULT_RESERVE_FRACTION",
     "METHODS",
     "ChargingStation",
     "Customer",
     "DeliveryJob",
     "DeliveryPlan",
+    "DispatchDepot",
+    "DispatchJob",
+    "DispatchOptions",
+    "DispatchStation",
+    "Drone",
+    "DronePlan",
     "EngineSolution",
+    "FleetPlan",
+    "Objective",
     "RoutingOptions",
     "RoutingProblem",
     "Stop",
     "StopKind",
+    "TimedCustomer",
+    "TimedStop",
+    "TimedTrip",
     "Trip",
     "Unserved",
     "UnservedNode",
     "UnservedReason",
     "plan_deliveries",
+    "plan_fleet",
     "solve",
 ]

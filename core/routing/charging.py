@@ -90,14 +90,16 @@ class Insertion:
 
 
 def insert_stations(
-    problem: RoutingProblem, order: list[int] | tuple[int, ...]
+    problem: RoutingProblem, order: list[int] | tuple[int, ...], start: int = 0, end: int = 0
 ) -> Insertion | None:
     """Cheapest battery-feasible route visiting the customers in `order` (without the depot at
     either end), or None when no choice of charging detours makes it feasible. The returned
     route lists customers and charging nodes between leaving and re-entering the depot; a 0
-    inside it is a pass through the depot to recharge."""
+    inside it is a pass through the depot to recharge. A fleet's drone can leave from and land
+    at other charging nodes (`start`, `end`: its depots, which the fleet layer lists among the
+    stations so that they recharge too)."""
     limit = problem.energy_limit_wh
-    nodes = [0, *order, 0]
+    nodes = [start, *order, end]
     loads = route_loads(problem, order)
     q = problem.charge_nodes
     graph = charge_graph(problem)
@@ -163,8 +165,8 @@ def insert_stations(
             route.extend(reversed(chain(graph, problem, entry, exit_)))
         final = parent
     route.reverse()
-    while route and route[0] == 0:
+    while route and route[0] == start:
         route.pop(0)
-    while route and route[-1] == 0:
+    while route and route[-1] == end:
         route.pop()
     return Insertion(route=tuple(route), cost=total)

@@ -22,13 +22,19 @@ _TOLERANCE = 1e-9
 class UnservedReason(enum.StrEnum):
     """Why a customer is not served; the values are the API's `unserved[].reason`.
 
-    The engine decides the first two on its arcs; the drone layer (plan.py) the last two, from
-    the legs it could not plan (never from running out of time: that is a timeout)."""
+    The engine decides the first two on its arcs; the drone layer (plan.py) the next two, from
+    the legs it could not plan (never from running out of time: that is a timeout). Fleet
+    dispatch (fleet.py) adds the last three: no drone can hand it over within one of its time
+    windows (judged on real legs), it is ready only after every shift is over, or the fleet
+    has no drone with room for it (shifts, trips and windows of the parcels served)."""
 
     PAYLOAD_TOO_HEAVY = "payload_too_heavy"
     UNREACHABLE = "unreachable"
     IN_SAFETY_ZONE = "in_safety_zone"
     NO_LEG = "no_leg"
+    TIME_WINDOW = "time_window"
+    RELEASE_AFTER_SHIFT = "release_after_shift"
+    NO_VEHICLE_FITS = "no_vehicle_fits"
 
 
 @dataclass(frozen=True)
