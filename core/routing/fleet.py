@@ -45,7 +45,7 @@ from core.airspace.obstacles import ObstacleIndex
 from core.leg.planner import plan_leg
 from core.model import LegFailure, LegResult, PlanningParams, PlanningTimeoutError, Vehicle
 from core.routing.charging import insert_stations
-from core.routing.estimate import estimate_matrices
+from core.routing.estimate import ESTIMATE_MARGIN, estimate_matrices
 from core.routing.fleet_types import (
     DispatchJob,
     DispatchOptions,
@@ -75,19 +75,16 @@ _SEARCH_PER_CUSTOMER_S = 0.03
 """The search gets 1 s + 30 ms per parcel, at most 35 % of the budget left: real legs, which
 cost far more per parcel, get the rest."""
 
-_ENERGY_UNIT_WH = 1e-3
-"""PyVRP works in integers: energy in mWh."""
-_DURATION_COST = 1000
-"""Cost of a second under the `duration` objective, in mWh: a drone flies about 15 m (0.3 Wh)
-a second, so time dominates energy, which breaks ties."""
-_TIE_BREAK_DURATION_COST = 1
-"""Under the other objectives a second costs 1 mWh: a tie-break that keeps a drone from
-idling hours between two parcels of one trip when another trip serves as well."""
-_VEHICLE_COST = 10**8
-"""Fixed cost of a drone under the `vehicles` objective: more than any day of energy."""
-_PRIZE = 10**9
-"""Prize of a parcel of priority 0 (priority p: (1 + p) times it): more than any drone's day
-under any objective, so leaving a parcel out never pays while a drone has room for it."""
+_ENERGY_UNIT_WH = 0.01
+"""PyVRP works in integers: energy in units of 10 mWh (a 60 Wh battery is 6000)."""
+_PRIZE_CAP = 40_000
+"""PyVRP's penalty per unit of overload or lateness stops growing at 1e5 (PenaltyParams), so
+a prize above that would make an infeasible solution pay: prizes stay below this cap."""
+_PRIORITY_STEPS = 10
+"""Priority p (0..10) adds p/20 of the base prize: among parcels the fleet cannot all serve,
+higher priorities are kept, while any parcel still beats the cost of serving it."""
+_MARGIN = ESTIMATE_MARGIN
+"""Real legs fly around buildings: the flight time is estimated with the energy's margin."""
 _GRAMS = 1000
 _TOLERANCE = 1e-9
 
@@ -276,15 +273,16 @@ class _Dispatch:
         )
         return False
 
-    def _window_reachable(self, drone: Drone, node: int) -> bool:
-        """On the least flight time any leg can take (straight at cruise speed): whether the
-        drone, leaving at its shift start or the parcel's release, finds a window open and
-        lands before its shift ends."""
+    def _window_reachable(self, drone: Drone, node: int, estimated: bool = False) -> bool:
+        """Whether the drone, leaving at its shift start or the parcel's release, finds a
+        window open and lands before its shift ends: on the least flight time any leg can
+        take (straight at cruise speed), or on the search's estimate of it."""
         parcel = self.job.customers[node - 1]
         start, end = self.depot_node(drone.start_depot), self.depot_node(drone.end_depot)
         speed = drone.vehicle.cruise_speed_mps
-        there = float(np.hypot(*(self.xy[node] - self.xy[start]))) / speed
-        back = float(np.hypot(*(self.xy[end] - self.xy[node]))) / speed
+        margin, climb = (_MARGIN, 2 * self.params.cruise_altitude_m) if estimated else (1.0, 0.0)
+        there = margin * (float(np.hypot(*(self.xy[node] - self.xy[start]))) + climb) / speed
+        back = margin * (float(np.hypot(*(self.xy[end] - self.xy[node]))) + climb) / speed
         arrival = max(drone.shift_start_s, parcel.release_s, 0.0) + there
         service = _service_start(parcel.time_windows, arrival)
         return service is not None and service + parcel.service_s + back <= drone.shift_end_s + 1e-6
@@ -311,12 +309,23 @@ class _Dispatch:
                     visited.add(node)
             routes[route.vehicle_type()] = [trips[t] for t in sorted(trips)]
         for node in candidates:
-            if node not in visited:
+            if node in visited:
+                continue
+            parcel = self.job.customers[node - 1]
+            fits = [d for d in self.job.drones if d.vehicle.max_payload_kg >= parcel.payload_kg]
+            if any(self._window_reachable(d, node, estimated=True) for d in fits):
                 self.drop(
                     node,
                     UnservedReason.NO_VEHICLE_FITS,
                     "no drone of the fleet has room for it within its shift, trips and the "
                     "windows of the parcels it serves",
+                )
+            else:
+                self.drop(
+                    node,
+                    UnservedReason.TIME_WINDOW,
+                    "no drone reaches it within one of its time windows on the estimated "
+                    "flight time and lands before its shift ends",
                 )
         return routes
 
@@ -333,6 +342,7 @@ class _Dispatch:
             energy = fixed + per_kg * mean_kg
             distances.append(np.rint(energy / _ENERGY_UNIT_WH).astype(np.int64))
             durations.append(self._durations(place, vehicle, energy))
+        prize = self._prize(distances)
         clients: list[pyvrp.Client] = []
         groups: list[pyvrp.ClientGroup] = []
         client_node: list[int] = []
@@ -352,7 +362,7 @@ class _Dispatch:
                         tw_early=max(0, math.ceil(window_start)),
                         tw_late=_late(window_end),
                         release_time=max(0, math.ceil(parcel.release_s)),
-                        prize=_PRIZE * (1 + parcel.priority),
+                        prize=prize + prize * min(parcel.priority, _PRIORITY_STEPS) // 20,
                         required=False,
                         group=len(groups) if len(windows) > 1 else None,
                     )
@@ -365,7 +375,7 @@ class _Dispatch:
             clients=clients,
             depots=[pyvrp.Depot(location=k) for k in range(len(depots))],
             vehicle_types=[
-                self._vehicle_type(d, vehicles.index(d.vehicle)) for d in self.job.drones
+                self._vehicle_type(d, vehicles.index(d.vehicle), prize) for d in self.job.drones
             ],
             distance_matrices=distances,  # type: ignore[arg-type]
             duration_matrices=durations,  # type: ignore[arg-type]
@@ -380,14 +390,30 @@ class _Dispatch:
         back: whole seconds, rounded up."""
         xy = self.xy[place]
         horizontal = np.hypot(*(xy[:, None, :] - xy[None, :, :]).transpose(2, 0, 1))
-        flight = 1.1 * (horizontal + 2 * self.params.cruise_altitude_m) / vehicle.cruise_speed_mps
+        flight = (
+            _MARGIN * (horizontal + 2 * self.params.cruise_altitude_m) / vehicle.cruise_speed_mps
+        )
         power = min(d.charge_power_w for d in self.job.depots)
         total = flight + 3600.0 * energy / power
         np.fill_diagonal(total, 0.0)
         seconds: np.ndarray = np.ceil(total).astype(np.int64)
         return seconds
 
-    def _vehicle_type(self, drone: Drone, profile: int) -> pyvrp.VehicleType:
+    def _prize(self, distances: list[np.ndarray]) -> int:
+        """The base prize of a parcel: twice the dearest arc (no detour to a parcel costs
+        more) under `energy` and `vehicles`; twice the longest shift under `duration`, where
+        waiting for a late window costs too. Capped (see _PRIZE_CAP)."""
+        if self.options.objective == Objective.DURATION:
+            span = max(d.shift_end_s - max(d.shift_start_s, 0.0) for d in self.job.drones)
+            base = 2 * span + 1
+        else:
+            base = 2 * max(float(m.max()) for m in distances) + 1
+        return int(min(base, _PRIZE_CAP))
+
+    def _vehicle_type(self, drone: Drone, profile: int, prize: int) -> pyvrp.VehicleType:
+        """Under `vehicles` a drone costs half a parcel's prize: fewer drones win over
+        energy, while serving a parcel still beats leaving a drone on the ground. Under
+        `duration` a second costs 1 and energy nothing; otherwise the reverse."""
         start = self.depot_index[drone.start_depot]
         objective = self.options.objective
         reloads = int(np.iinfo(np.uint64).max) if drone.max_trips is None else drone.max_trips - 1
@@ -396,13 +422,11 @@ class _Dispatch:
             capacity=[math.floor(drone.vehicle.max_payload_kg * _GRAMS + 1e-9)],
             start_depot=start,
             end_depot=self.depot_index[drone.end_depot],
-            fixed_cost=_VEHICLE_COST if objective == Objective.VEHICLES else 0,
+            fixed_cost=prize // 2 if objective == Objective.VEHICLES else 0,
             tw_early=max(0, math.ceil(drone.shift_start_s)),
             tw_late=_late(drone.shift_end_s),
-            unit_distance_cost=1,
-            unit_duration_cost=(
-                _DURATION_COST if objective == Objective.DURATION else _TIE_BREAK_DURATION_COST
-            ),
+            unit_distance_cost=0 if objective == Objective.DURATION else 1,
+            unit_duration_cost=1 if objective == Objective.DURATION else 0,
             profile=profile,
             reload_depots=[start],
             max_reloads=reloads,
@@ -415,7 +439,7 @@ class _Dispatch:
         while True:
             self.remaining_s()
             orders = [[n for n in o if n not in self.unserved] for o in orders]
-            orders = [o for o in orders if o]
+            orders = [piece for o in orders if o for piece in self._loads(drone, o)]
             routes = self._realise(drone, orders)
             if drone.max_trips is not None and len(routes) > drone.max_trips:
                 last = _inner_customers(routes[-1], self.num_customers)[-1]
@@ -432,6 +456,20 @@ class _Dispatch:
                 self.drop(timed.node, timed.reason, timed.message)
                 continue
             return timed
+
+    def _loads(self, drone: Drone, order: list[int]) -> list[list[int]]:
+        """`order` cut into consecutive trips the drone can lift: the search may answer an
+        overloaded solution when it finds no feasible one in its budget."""
+        pieces: list[list[int]] = [[]]
+        load = 0.0
+        for node in order:
+            mass = self.job.customers[node - 1].payload_kg
+            if pieces[-1] and load + mass > drone.vehicle.max_payload_kg + 1e-9:
+                pieces.append([])
+                load = 0.0
+            pieces[-1].append(node)
+            load += mass
+        return pieces
 
     def _realise(self, drone: Drone, orders: list[list[int]]) -> list[tuple[int, ...]]:
         """Full node sequences (depot to depot) of the trips, every leg real and within the
