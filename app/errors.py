@@ -426,6 +426,41 @@ class DuplicateDeliveryId(UnprocessableError):
     remedy = "Give every delivery a unique `id`."
 
 
+class TooManyDrones(UnprocessableError):
+    code = "too_many_drones"
+    title = "Too many drones in one plan"
+    meaning = "The fleet's `count`s add up to more than PLANNER_MAX_DRONES_PER_PLAN."
+    remedy = "Plan with fewer drones, or split the job."
+
+
+class DuplicateDroneId(UnprocessableError):
+    code = "duplicate_drone_id"
+    title = "Drone ids must be unique"
+    meaning = "Two entries of `vehicles` give the same drone `id`; `errors` lists the later ones."
+    remedy = "Give every drone (or group, with `count`) its own `id`."
+
+
+class InvalidSchedule(UnprocessableError):
+    code = "invalid_schedule"
+    title = "The plan's times do not fit together"
+    meaning = (
+        "A time window ends before it starts, a window lies outside every drone's shift, a "
+        "shift ends before it starts, or a time lies outside the planning horizon; `errors` "
+        "names each item (`field`, and the delivery's `index` and `id`)."
+    )
+    remedy = (
+        "Fix each listed time. A window no drone can reach in time is not an error: the "
+        "delivery is answered unserved (`time_window`)."
+    )
+
+
+class PayloadExceedsFleet(UnprocessableError):
+    code = "payload_exceeds_fleet"
+    title = "A parcel is heavier than every drone carries"
+    meaning = "A delivery's payload_kg exceeds the max_payload_kg of every drone of the fleet."
+    remedy = "Add a drone that carries it, or split the parcel."
+
+
 class DepotInSafetyZone(UnprocessableError):
     code = "depot_in_safety_zone"
     title = "The depot lies inside a building's safety zone"

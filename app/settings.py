@@ -108,6 +108,24 @@ class Settings(BaseSettings):
     max_deliveries_per_plan: int = Field(
         default=200, gt=0, description="Deliveries in one plan (422 too_many_deliveries)."
     )
+    max_drones_per_plan: int = Field(
+        default=50, gt=0, le=500, description="Drones of one fleet plan (422 too_many_drones)."
+    )
+    depot_charge_power_w: float = Field(
+        default=1000.0,
+        gt=0,
+        le=100_000,
+        description="Charging power of a fleet plan's depots (W), unless the plan gives "
+        "`options.depot_charge_power_w`: a drone recharges there after every trip, for the "
+        "energy it used divided by this power (1 kW: a typical drone fast charger).",
+    )
+    station_charge_power_w: float = Field(
+        default=500.0,
+        gt=0,
+        le=100_000,
+        description="Charging power (W) of a station that gives neither `charge_power_w` nor "
+        "`swap_s`, in fleet plans.",
+    )
     max_buildings_per_city: int = Field(
         default=50_000,
         gt=0,

@@ -82,6 +82,7 @@ from core.routing import (
     Trip,
     Unserved,
     UnservedReason,
+    default_reserve_wh,
     plan_deliveries,
     plan_fleet,
 )
@@ -157,6 +158,7 @@ __all__ = [
     "building_coverage",
     "building_envelopes",
     "check_stop",
+    "default_reserve_wh",
     "energy_rates",
     "fit_envelope",
     "fit_envelopes",

@@ -11,7 +11,7 @@ STATIONS_UPLOAD: dict[str, Any] = {
             "type": "Feature",
             "id": "station-1",
             "geometry": {"type": "Point", "coordinates": [24.9351577, 60.1686883]},
-            "properties": {"name": "Demo station 1"},
+            "properties": {"name": "Demo station 1", "charge_power_w": 500.0, "pads": 2},
         }
     ],
 }
@@ -31,7 +31,13 @@ STATION_COLLECTION: dict[str, Any] = {
             "type": "Feature",
             "id": "station-1",
             "geometry": {"type": "Point", "coordinates": [24.93515767, 60.16868828]},
-            "properties": {"id": "station-1", "name": "Demo station 1"},
+            "properties": {
+                "id": "station-1",
+                "name": "Demo station 1",
+                "charge_power_w": 500.0,
+                "swap_s": None,
+                "pads": 2,
+            },
         }
     ],
 }

@@ -21,3 +21,10 @@ class ChargingStationRecord(Base):
     name: Mapped[str | None] = mapped_column(String(200))
     lon: Mapped[float] = mapped_column(Float)
     lat: Mapped[float] = mapped_column(Float)
+    charge_power_w: Mapped[float | None] = mapped_column(Float)
+    """Charging power (W): a full battery after the energy used / this. None with `swap_s`,
+    or when the upload gave neither (plans then charge at PLANNER_STATION_CHARGE_POWER_W)."""
+    swap_s: Mapped[float | None] = mapped_column(Float)
+    """A battery swap: a full battery after this many seconds, whatever was used."""
+    pads: Mapped[int] = mapped_column(Integer, default=1, server_default="1")
+    """Drones that can charge at once."""

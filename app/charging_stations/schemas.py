@@ -12,7 +12,11 @@ from app.common.geojson import ALTITUDE_REFERENCE, Feature
 STATIONS_BODY_SCHEMA: dict[str, Any] = {
     "type": "object",
     "description": "A GeoJSON FeatureCollection of Point features ([lon, lat], on the ground) "
-    "with `id` (Feature id or property) and an optional `name` property.",
+    "with `id` (Feature id or property) and optional properties `name`, `charge_power_w` "
+    "(W, 0 < p <= 100000: a full battery after the energy used / p), `swap_s` (s, 0 <= s <= "
+    "3600: a battery swap, full after s seconds; at most one of the two, neither: "
+    "PLANNER_STATION_CHARGE_POWER_W) and `pads` (1 to 100 drones at once, default 1). Plans "
+    "without a fleet (no `vehicles`, no time windows) charge instantly, as before.",
     "required": ["type", "features"],
     "properties": {
         "type": {"const": "FeatureCollection"},
@@ -52,7 +56,8 @@ class StationUploadResult(BaseModel):
 
 
 class StationCollection(BaseModel):
-    """A page of the city's charging stations: Points with properties `id` and `name`."""
+    """A page of the city's charging stations: Points with properties `id`, `name`,
+    `charge_power_w`, `swap_s` and `pads`."""
 
     model_config = ConfigDict(json_schema_extra={"examples": [STATION_COLLECTION]})
 

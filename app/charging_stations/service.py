@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import Any
 
 from sqlalchemy.orm import Session
@@ -23,6 +24,44 @@ class _Bad(Exception):
     def __init__(self, reason: str, message: str) -> None:
         super().__init__(message)
         self.reason = reason
+
+
+MAX_CHARGE_POWER_W = 100_000.0
+MAX_SWAP_S = 3_600.0
+MAX_PADS = 100
+
+
+@dataclass(frozen=True)
+class _Charging:
+    """How a station charges: power (W) or a swap (s), and its pads."""
+
+    charge_power_w: float | None
+    swap_s: float | None
+    pads: int
+
+
+def _number(properties: dict[str, Any], name: str, low: float, high: float) -> float | None:
+    value = properties.get(name)
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise _Bad(f"invalid_{name}", f"{name} must be a finite number")
+    if not low < value <= high:
+        raise _Bad(f"invalid_{name}", f"{name} must be > {low:g} and <= {high:g}")
+    return float(value)
+
+
+def _charging(properties: dict[str, Any]) -> _Charging:
+    """The optional `charge_power_w` (W), `swap_s` (s) and `pads` (drones at once, default
+    1) properties; a station gives at most one of power and swap."""
+    power = _number(properties, "charge_power_w", 0.0, MAX_CHARGE_POWER_W)
+    swap = _number(properties, "swap_s", -1e-12, MAX_SWAP_S)
+    if power is not None and swap is not None:
+        raise _Bad("power_and_swap", "give at most one of charge_power_w and swap_s")
+    pads = properties.get("pads", 1)
+    if isinstance(pads, bool) or not isinstance(pads, int) or not 1 <= pads <= MAX_PADS:
+        raise _Bad("invalid_pads", f"pads must be an integer from 1 to {MAX_PADS}")
+    return _Charging(power, swap, pads)
 
 
 def _station(feature: Any, index: int) -> tuple[str, str | None, float, float]:
@@ -96,6 +135,7 @@ class StationService:
         for index, feature in enumerate(features):
             try:
                 station_id, name, lon, lat = _station(feature, index)
+                charging = _charging(feature.get("properties") or {})
                 if station_id in seen:
                     raise _Bad("duplicate_id", f"id {station_id!r} is used by an earlier feature")
             except _Bad as bad:
@@ -104,7 +144,16 @@ class StationService:
             seen.add(station_id)
             points.append(StationPoint(index, station_id, lon, lat))
             rows.append(
-                {"city_id": city_id, "station_id": station_id, "name": name, "lon": lon, "lat": lat}
+                {
+                    "city_id": city_id,
+                    "station_id": station_id,
+                    "name": name,
+                    "lon": lon,
+                    "lat": lat,
+                    "charge_power_w": charging.charge_power_w,
+                    "swap_s": charging.swap_s,
+                    "pads": charging.pads,
+                }
             )
         if errors:
             raise InvalidFeatures(f"{len(errors)} invalid feature(s); nothing was stored", errors)
@@ -126,7 +175,13 @@ class StationService:
             Feature(
                 id=record.station_id,
                 geometry=Geometry(type="Point", coordinates=[record.lon, record.lat]),
-                properties={"id": record.station_id, "name": record.name},
+                properties={
+                    "id": record.station_id,
+                    "name": record.name,
+                    "charge_power_w": record.charge_power_w,
+                    "swap_s": record.swap_s,
+                    "pads": record.pads,
+                },
             )
             for record in records[: page.limit]
         ]

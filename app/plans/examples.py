@@ -11,6 +11,36 @@ PLAN_REQUEST: dict[str, Any] = {
     "deliveries": [{"id": "parcel-1", "location": [24.939211, 60.171112], "payload_kg": 2.0}],
 }
 
+FLEET_PLAN_REQUEST: dict[str, Any] = {
+    "city_id": "01a27789672fa4d5ab3e098835643559",
+    "departure_time": "2026-12-15T09:00:00+09:00",
+    "vehicles": [
+        {
+            "vehicle_id": "01a277896791341a3ccc130eed6612b7",
+            "count": 2,
+            "shift_end": "2026-12-15T17:00:00+09:00",
+        }
+    ],
+    "depot": [24.933537, 60.16788],
+    "deliveries": [
+        {
+            "id": "parcel-1",
+            "location": [24.939211, 60.171112],
+            "payload_kg": 2.0,
+            "time_windows": [["2026-12-15T10:00:00+09:00", "2026-12-15T12:00:00+09:00"]],
+            "service_s": 30,
+        },
+        {
+            "id": "parcel-2",
+            "location": [24.936, 60.1705],
+            "payload_kg": 0.5,
+            "release_time": "2026-12-15T09:30:00+09:00",
+            "priority": 2,
+        },
+    ],
+    "options": {"objective": "energy", "reserve_wh": 150},
+}
+
 ROUTE: dict[str, Any] = {
     "type": "FeatureCollection",
     "altitude_reference": "AGL",

@@ -28,5 +28,7 @@ class PlanRecord(CreatedAtMixin, Base):
     route_json: Mapped[str] = mapped_column(Text)
     excluded_stations_json: Mapped[str] = mapped_column(Text, default="[]", server_default="[]")
     """Charging stations the plan did not use, and why (JSON list)."""
+    dispatch_json: Mapped[str | None] = mapped_column(Text)
+    """A fleet plan's `fleet` and `drones` (JSON object); None for a single-drone plan."""
     # The asynchronous job that made it (app/jobs/): unique, so a job stores one plan at most.
     job_id: Mapped[str | None] = mapped_column(String(ID_LENGTH), unique=True)

@@ -3,9 +3,18 @@
 from __future__ import annotations
 
 from datetime import datetime
-from typing import Annotated, Literal
+from typing import Annotated, Literal, Self
 
-from pydantic import BaseModel, ConfigDict, Field, HttpUrl, UrlConstraints, field_validator
+from pydantic import (
+    AwareDatetime,
+    BaseModel,
+    ConfigDict,
+    Field,
+    HttpUrl,
+    UrlConstraints,
+    field_validator,
+    model_validator,
+)
 
 from app.common.geojson import (
     ALTITUDE_REFERENCE,
@@ -16,14 +25,35 @@ from app.common.geojson import (
 )
 from app.common.text import SafeName
 from app.paths.schemas import PathOptions, VehicleChoice
-from app.plans.examples import PLAN_OUT, PLAN_REQUEST, ROUTE
-from core import DEFAULT_METHOD, METHODS, VEHICLE_BOUNDS
+from app.plans.examples import FLEET_PLAN_REQUEST, PLAN_OUT, PLAN_REQUEST, ROUTE
+from app.vehicles.schemas import VehicleProfile
+from core import DEFAULT_METHOD, DEFAULT_RESERVE_FRACTION, METHODS, VEHICLE_BOUNDS
 
 PlanStatus = Literal["complete", "partial", "infeasible"]
 StopKind = Literal["depot", "customer", "charging_station"]
 """The API's names of the core's stop kinds (`app.plans.render.STOP_KINDS`)."""
-UnservedReason = Literal["payload_too_heavy", "unreachable", "in_safety_zone", "no_leg"]
+UnservedReason = Literal[
+    "payload_too_heavy",
+    "unreachable",
+    "in_safety_zone",
+    "no_leg",
+    "time_window",
+    "release_after_shift",
+    "no_vehicle_fits",
+]
 """The core's reasons (`core.routing.solution.UnservedReason`)."""
+ObjectiveName = Literal["energy", "duration", "vehicles"]
+"""The core's objectives (`core.Objective`)."""
+
+MAX_WINDOWS = 10
+MAX_SERVICE_S = 3_600.0
+MAX_PRIORITY = 10
+MAX_TRIPS = 1_000
+
+TimeWindow = Annotated[
+    list[AwareDatetime],
+    Field(min_length=2, max_length=2, description="[start, end], RFC 3339 with an offset."),
+]
 
 
 class Delivery(BaseModel):
@@ -36,6 +66,84 @@ class Delivery(BaseModel):
         le=VEHICLE_BOUNDS["max_payload_kg"].maximum,
         description="Parcel mass (kg), taken to 1 g.",
     )
+    time_windows: list[TimeWindow] | None = Field(
+        default=None,
+        min_length=1,
+        max_length=MAX_WINDOWS,
+        exclude_if=lambda value: value is None,
+        description="Hard windows: the hand-over starts within one of them (a drone arriving "
+        "early waits on the ground). Absent: any time in a shift. A window no drone reaches in "
+        "time leaves the delivery unserved (`time_window`).",
+    )
+    service_s: float = Field(
+        default=0.0,
+        ge=0,
+        le=MAX_SERVICE_S,
+        exclude_if=lambda value: value == 0,
+        description="Time over the drop point for the hand-over (s), on the ground.",
+    )
+    release_time: AwareDatetime | None = Field(
+        default=None,
+        exclude_if=lambda value: value is None,
+        description="When the parcel is ready at the depot: the trip carrying it takes off "
+        "no earlier (RFC 3339).",
+    )
+    priority: int = Field(
+        default=0,
+        ge=0,
+        le=MAX_PRIORITY,
+        exclude_if=lambda value: value == 0,
+        description="When the fleet cannot serve every delivery, higher priorities are served "
+        "first.",
+    )
+
+    @property
+    def has_schedule(self) -> bool:
+        """Whether the delivery asks for fleet dispatch (clock time)."""
+        return (
+            self.time_windows is not None
+            or self.release_time is not None
+            or self.service_s > 0
+            or self.priority > 0
+        )
+
+
+class FleetVehicle(BaseModel):
+    """Drones of the fleet: a stored vehicle or an inline profile, `count` of them, with their
+    depots, shift and trip limit."""
+
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+
+    id: SafeName | None = Field(
+        default=None,
+        min_length=1,
+        max_length=64,
+        description="The drone's id in the answer (with `count` > 1: `{id}-1`, `{id}-2`, ...). "
+        "Default: the vehicle_id (or `drone`) numbered the same way.",
+    )
+    vehicle_id: str | None = Field(default=None, max_length=64)
+    vehicle: VehicleProfile | None = None
+    count: int = Field(default=1, ge=1, le=500, description="How many such drones.")
+    start_depot: GroundPosition | None = Field(
+        default=None, description="Where its shift starts and every trip loads. Default: `depot`."
+    )
+    end_depot: GroundPosition | None = Field(
+        default=None, description="Where its last trip lands. Default: its start depot."
+    )
+    shift_start: AwareDatetime | None = Field(
+        default=None, description="Earliest take-off (RFC 3339). Default: departure_time."
+    )
+    shift_end: AwareDatetime | None = Field(
+        default=None,
+        description="Latest landing (RFC 3339). Default: 24 hours after departure_time.",
+    )
+    max_trips: int | None = Field(default=None, ge=1, le=MAX_TRIPS)
+
+    @model_validator(mode="after")
+    def _one_vehicle(self) -> Self:
+        if (self.vehicle_id is None) == (self.vehicle is None):
+            raise ValueError("give exactly one of `vehicle_id` or `vehicle`")
+        return self
 
 
 class PlanOptions(PathOptions):
@@ -44,11 +152,30 @@ class PlanOptions(PathOptions):
         description="Sequencing method of the core.",
         json_schema_extra={"enum": list(METHODS)},
     )
-    reserve_wh: float = Field(
-        default=0.0,
+    # A plan's reserve may be left to the default, a path's is a number: the override narrows
+    # nothing a path reads (plans never pass through the paths service).
+    reserve_wh: float | None = Field(  # type: ignore[assignment]
+        default=None,
         ge=0,
         le=VEHICLE_BOUNDS["battery_wh"].maximum,
-        description="Battery energy kept back on every trip (Wh).",
+        exclude_if=lambda value: value is None,
+        description="Battery energy every drone keeps back, never flown (Wh). Default: "
+        f"{DEFAULT_RESERVE_FRACTION:.0%} of each drone's battery (a drone never lands empty).",
+    )
+    objective: ObjectiveName = Field(
+        default="energy",
+        exclude_if=lambda value: value == "energy",
+        description="Fleet plans: what is minimised once every delivery the fleet can serve "
+        "is served: `energy` (total Wh), `duration` (the drones' working time, take-off to "
+        "last landing, waiting included), or `vehicles` (fewest drones, then energy).",
+    )
+    depot_charge_power_w: float | None = Field(
+        default=None,
+        gt=0,
+        le=100_000,
+        exclude_if=lambda value: value is None,
+        description="Fleet plans: the depots' charging power (W); a drone recharges there "
+        "after each trip for energy used / power. Default PLANNER_DEPOT_CHARGE_POWER_W.",
     )
     seed: int = Field(default=0, ge=0, le=2**31 - 1, description="Seed of every random choice.")
     use_charging_stations: bool = Field(default=True, description="Plan with the city's stations.")
@@ -62,8 +189,24 @@ class PlanOptions(PathOptions):
 
 
 class PlanRequest(VehicleChoice):
-    model_config = ConfigDict(json_schema_extra={"examples": [PLAN_REQUEST]})
+    model_config = ConfigDict(json_schema_extra={"examples": [PLAN_REQUEST, FLEET_PLAN_REQUEST]})
 
+    vehicles: list[FleetVehicle] | None = Field(
+        default=None,
+        min_length=1,
+        max_length=100,
+        exclude_if=lambda value: value is None,
+        description="A fleet (instead of `vehicle_id` / `vehicle`): the answer gives every "
+        "drone's trips on the clock (`drones`, `fleet`). At most PLANNER_MAX_DRONES_PER_PLAN "
+        "drones in all. A request without it but with time windows, release times, service "
+        "times or priorities is a fleet of its one vehicle.",
+    )
+    departure_time: AwareDatetime | None = Field(
+        default=None,
+        exclude_if=lambda value: value is None,
+        description="When the plan starts (RFC 3339 with an offset); times of the answer are "
+        "clock times from it. Default: when the request arrives.",
+    )
     depot: GroundPosition
     deliveries: list[Delivery] = Field(
         min_length=1, description="At most PLANNER_MAX_DELIVERIES_PER_PLAN (200 by default)."
@@ -78,6 +221,20 @@ class PlanRequest(VehicleChoice):
         "`planJobFinished` callback). Only public addresses unless the operator allows others "
         "(PLANNER_CALLBACK_ALLOWED_NETWORKS / _HOSTS); 422 `callback_url_not_allowed`.",
     )
+
+    @model_validator(mode="after")
+    def _one_vehicle(self) -> Self:
+        if self.vehicles is not None:
+            if self.vehicle_id is not None or self.vehicle is not None:
+                raise ValueError("give `vehicles`, or one of `vehicle_id` / `vehicle`, not both")
+        elif (self.vehicle_id is None) == (self.vehicle is None):
+            raise ValueError("give exactly one of `vehicle_id`, `vehicle` or `vehicles`")
+        return self
+
+    @property
+    def is_fleet(self) -> bool:
+        """Whether the request is planned as fleet dispatch, with clock time."""
+        return self.vehicles is not None or any(d.has_schedule for d in self.deliveries)
 
 
 class PlanSummary(BaseModel):
@@ -95,7 +252,9 @@ class UnservedDelivery(BaseModel):
     reason: UnservedReason = Field(
         description="payload_too_heavy: heavier than the vehicle carries; unreachable: beyond "
         "the battery, even via stations; in_safety_zone: inside a building's safety zone; "
-        "no_leg: no safe leg to or from it."
+        "no_leg: no safe leg to or from it; time_window: no drone hands it over within one of "
+        "its windows (on the real legs); release_after_shift: ready only after every shift; "
+        "no_vehicle_fits: no drone has room for it in its shift and trips."
     )
     message: str
 
@@ -110,6 +269,7 @@ class LegProperties(BaseModel):
     energy_wh: float
     duration_s: float
     payload_kg: float = Field(description="Load on board while the leg is flown.")
+    drone: str | None = Field(default=None, description="Fleet plans: the drone flying it.")
 
 
 class LegFeature(BaseModel):
@@ -129,6 +289,7 @@ class StopProperties(BaseModel):
         description="Energy used since the last charge (the depot or a station)."
     )
     payload_on_board_kg: float
+    drone: str | None = Field(default=None, description="Fleet plans: the drone stopping here.")
 
 
 class StopFeature(BaseModel):
@@ -164,6 +325,72 @@ class RouteCollection(BaseModel):
     features: list[LegFeature | StopFeature]
 
 
+class DispatchStop(BaseModel):
+    """A stop on the clock. Energy is on arrival, before any charge here."""
+
+    kind: StopKind
+    id: str
+    arrival: datetime = Field(description="Landing (RFC 3339, to the millisecond).")
+    departure: datetime = Field(
+        description="Take-off: after waiting, the hand-over (`service_s`) or charging."
+    )
+    waiting_s: float = Field(
+        description="On the ground for a window to open, a parcel's release or a free pad."
+    )
+    charge_s: float = Field(description="Charging (or the battery swap) here.")
+    energy_since_charge_wh: float
+    battery_left_wh: float = Field(
+        description="The drone's battery_wh less energy_since_charge_wh."
+    )
+    payload_on_board_kg: float
+
+
+class DroneTrip(BaseModel):
+    trip: int = Field(description="The trip's index in `route` (its features' `trip`).")
+    stops: list[DispatchStop]
+
+
+class DroneTotals(BaseModel):
+    trips: int
+    served: int
+    energy_wh: float
+    distance_m: float
+    flight_s: float
+    waiting_s: float
+    charge_s: float
+    first_take_off: datetime | None
+    last_landing: datetime | None
+
+
+class DroneOut(BaseModel):
+    id: str
+    vehicle_id: str | None
+    battery_wh: float
+    max_payload_kg: float
+    shift_start: datetime
+    shift_end: datetime
+    trips: list[DroneTrip]
+    totals: DroneTotals
+
+
+class FleetSummary(BaseModel):
+    """Totals over the fleet (sums of the drones' rounded figures)."""
+
+    departure_time: datetime
+    objective: ObjectiveName
+    depot_charge_power_w: float
+    drones: int
+    drones_used: int
+    trips: int
+    energy_wh: float
+    distance_m: float
+    flight_s: float
+    waiting_s: float
+    charge_s: float
+    last_landing: datetime | None
+    makespan_s: float = Field(description="From departure_time to the last landing.")
+
+
 class PlanOut(BaseModel):
     model_config = ConfigDict(json_schema_extra={"examples": [PLAN_OUT]})
 
@@ -184,3 +411,9 @@ class PlanOut(BaseModel):
         "coverage of the day, is never used.",
     )
     route: RouteCollection
+    fleet: FleetSummary | None = Field(
+        default=None, description="Fleet plans only (`vehicles`, or deliveries with times)."
+    )
+    drones: list[DroneOut] | None = Field(
+        default=None, description="Fleet plans only: every drone's trips on the clock."
+    )

@@ -5,14 +5,18 @@ from __future__ import annotations
 
 import json
 import time
-from dataclasses import dataclass
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass
+from datetime import UTC, datetime
 from typing import Any
 
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
 from app.charging_stations.checks import StationPoint, station_problems
+from app.charging_stations.models import ChargingStationRecord
 from app.charging_stations.repository import StationRepository
+from app.cities.cache import CityModel
 from app.cities.service import CityService
 from app.errors import (
     CityNotFound,
@@ -29,7 +33,7 @@ from app.errors import (
 )
 from app.idempotency.service import IdempotencyStore, Stored, fingerprint, purge_expired
 from app.paths.geometry import MASS_DECIMALS, rounded, rounding_allowance_wh
-from app.paths.schemas import leg_params
+from app.paths.schemas import VehicleChoice, leg_params
 from app.planning import (
     PlanningContext,
     RequestBudget,
@@ -43,21 +47,35 @@ from app.planning import (
     prepare_layer,
     request_budget,
 )
-from app.plans import render
+from app.plans import dispatch, render
 from app.plans.models import PlanRecord
 from app.plans.repository import PlanRepository
 from app.plans.schemas import PlanRequest
 from app.resources import Resources
+from app.vehicles.schemas import VehicleProfile
+from app.vehicles.service import VehicleService
 from core import (
     ChargingStation,
     Customer,
     DeliveryJob,
     DeliveryPlan,
+    DispatchDepot,
+    DispatchJob,
+    DispatchOptions,
+    DispatchStation,
+    Drone,
+    FleetPlan,
+    Objective,
     PlanningParams,
     PlanningTimeoutError,
     RoutingOptions,
+    TimedCustomer,
+    TimedTrip,
+    Trip,
     check_stop,
+    default_reserve_wh,
     plan_deliveries,
+    plan_fleet,
 )
 
 
@@ -172,11 +190,13 @@ class PlanService:
             if request.options.use_charging_stations
             else []
         )
+        if request.is_fleet:
+            return self._compute_fleet(request, budget, stations)
         station_points = [StationPoint(None, s.station_id, s.lon, s.lat) for s in stations]
         context = load_context(self.session, self.resources, request, self.tenant_id, budget)
         job, excluded = self._job(request, context, station_points)
         plan = self._plan(request, context, job, budget)
-        _check_legs_covered(plan, context)
+        _check_legs_covered(plan.trips, context)
         count = len(request.deliveries)
         rendered = render.render(plan, count, context.model.projection, context.vehicle)
         record = PlanRecord(
@@ -204,7 +224,8 @@ class PlanService:
     ) -> DeliveryPlan:
         """Plan within what is left of the budget once a slot is free. The core keeps the
         rounding allowance of the battery free, so the rounded figures keep the limit too."""
-        usable_wh = context.vehicle.battery_wh - request.options.reserve_wh
+        reserve_wh = default_reserve_wh(context.vehicle, request.options.reserve_wh)
+        usable_wh = context.vehicle.battery_wh - reserve_wh
         with planning_slot(self.resources, self.tenant_id, budget):
             budget_s = prepare_layer(
                 context.model,
@@ -215,7 +236,7 @@ class PlanService:
                 params = PlanningParams(**leg_params(request.options, budget_s))
                 options = RoutingOptions(
                     method=request.options.method,
-                    reserve_wh=request.options.reserve_wh
+                    reserve_wh=reserve_wh
                     + rounding_allowance_wh(max(usable_wh, 0.0), len(job.customers)),
                     time_budget_s=budget_s,
                     seed=request.options.seed,
@@ -240,6 +261,210 @@ class PlanService:
                 self.resources.metrics.planning_duration.labels("plan").observe(
                     time.monotonic() - began
                 )
+
+    def _compute_fleet(
+        self,
+        request: PlanRequest,
+        budget: RequestBudget,
+        stations: Sequence[ChargingStationRecord],
+    ) -> tuple[PlanRecord, render.RenderedPlan]:
+        """A fleet plan: drones resolved and times checked before the city is loaded, then
+        planned and rendered on the clock (app/plans/dispatch.py)."""
+        settings = self.resources.settings
+        departure = request.departure_time or datetime.now(UTC)
+        vehicles = VehicleService(self.session, self.tenant_id)
+        drones = dispatch.expand(request, departure, vehicles.resolve, settings.max_drones_per_plan)
+        dispatch.check_schedule(request, drones, departure)
+        first = drones[0]
+        choice = VehicleChoice.model_construct(
+            city_id=request.city_id,
+            vehicle_id=first.vehicle_id,
+            vehicle=None if first.vehicle_id else VehicleProfile(**asdict(first.vehicle)),
+        )
+        context = load_context(self.session, self.resources, choice, self.tenant_id, budget)
+        power_w = request.options.depot_charge_power_w or settings.depot_charge_power_w
+        job, excluded = self._fleet_job(request, context, stations, drones, departure, power_w)
+        plan = self._plan_fleet(request, context, job, drones, budget)
+        _check_legs_covered([t for d in plan.drones for t in d.trips], context)
+        fleet = dispatch.render_fleet(
+            plan,
+            drones,
+            len(request.deliveries),
+            context.model.projection,
+            departure,
+            request.options.objective,
+            power_w,
+        )
+        rendered = fleet.plan
+        record = PlanRecord(
+            tenant_id=self.tenant_id,
+            city_id=context.model.city_id,
+            city_version=context.model.version,
+            vehicle_id=request.vehicle_id,
+            status=rendered.status,
+            request_json=request.model_dump_json(),
+            summary_json=_finite_json(rendered.summary),
+            unserved_json=_finite_json(rendered.unserved),
+            route_json=_finite_json(rendered.route),
+            excluded_stations_json=json.dumps(
+                [{"id": e.id, "reason": e.reason, "message": e.message} for e in excluded]
+            ),
+            dispatch_json=_finite_json(fleet.dispatch),
+        )
+        return record, rendered
+
+    def _plan_fleet(
+        self,
+        request: PlanRequest,
+        context: PlanningContext,
+        job: DispatchJob,
+        drones: Sequence[dispatch.FleetDrone],
+        budget: RequestBudget,
+    ) -> FleetPlan:
+        """As `_plan`, for the fleet: the rounding allowance of the largest battery is kept
+        free on every drone."""
+        usable_wh = max(
+            d.vehicle.battery_wh - default_reserve_wh(d.vehicle, request.options.reserve_wh)
+            for d in drones
+        )
+        with planning_slot(self.resources, self.tenant_id, budget):
+            budget_s = prepare_layer(
+                context.model,
+                request.options.safety_distance_m,
+                budget.planning_deadline_s(len(job.customers)),
+            )
+            try:
+                params = PlanningParams(**leg_params(request.options, budget_s))
+                options = DispatchOptions(
+                    objective=Objective(request.options.objective),
+                    reserve_wh=request.options.reserve_wh,
+                    extra_reserve_wh=rounding_allowance_wh(max(usable_wh, 0.0), len(job.customers)),
+                    time_budget_s=budget_s,
+                    seed=request.options.seed,
+                )
+            except ValueError as exc:
+                raise UnprocessableError(str(exc)) from exc
+            began = time.monotonic()
+            try:
+                return plan_fleet(
+                    job,
+                    context.model.index,
+                    params,
+                    options,
+                    leg_planner=self.resources.leg_planner,
+                )
+            except PlanningTimeoutError as exc:
+                raise PlanningTimeout(str(exc)) from exc
+            except ValueError as exc:
+                raise UnprocessableError(str(exc)) from exc
+            finally:
+                self.resources.metrics.planning_duration.labels("plan").observe(
+                    time.monotonic() - began
+                )
+
+    def _fleet_job(
+        self,
+        request: PlanRequest,
+        context: PlanningContext,
+        records: Sequence[ChargingStationRecord],
+        drones: Sequence[dispatch.FleetDrone],
+        departure: datetime,
+        depot_power_w: float,
+    ) -> tuple[DispatchJob, list[ErrorItem]]:
+        """The core's fleet job in local metres and seconds since `departure`; depots, stops
+        and stations checked as for single-drone plans."""
+        model, radius = context.model, self.resources.settings.max_city_radius_m
+        safety_m = request.options.safety_distance_m
+        depot_ids: dict[tuple[float, ...], str] = {tuple(request.depot): "depot"}
+        for drone in drones:
+            for position in (drone.start_depot, drone.end_depot):
+                depot_ids.setdefault(tuple(position), f"depot-{len(depot_ids)}")
+        depots = []
+        for place, ident in depot_ids.items():
+            x, y = self._depot_point(model, list(place), radius, safety_m, ident)
+            depots.append(DispatchDepot(ident, x, y, depot_power_w))
+        customers = []
+        for index, delivery in enumerate(request.deliveries):
+            x, y, _ = local_point(model, delivery.location, radius, f"deliveries[{index}]")
+            windows = tuple(
+                (dispatch.seconds(a, departure), dispatch.seconds(b, departure))
+                for a, b in delivery.time_windows or []
+            )
+            release = delivery.release_time
+            customers.append(
+                TimedCustomer(
+                    delivery.id,
+                    x,
+                    y,
+                    rounded(delivery.payload_kg, MASS_DECIMALS),
+                    time_windows=windows,
+                    service_s=delivery.service_s,
+                    release_s=0.0 if release is None else dispatch.seconds(release, departure),
+                    priority=delivery.priority,
+                )
+            )
+        check_points_covered(
+            context.coverage,
+            [(coverage_item(f"depot {d.id}"), d.x_m, d.y_m) for d in depots]
+            + [
+                (coverage_item(f"deliveries[{index}].location", index, c.id), c.x_m, c.y_m)
+                for index, c in enumerate(customers)
+            ],
+        )
+        points = [StationPoint(None, s.station_id, s.lon, s.lat) for s in records]
+        excluded = station_problems(model, context.coverage, points, safety_m, radius)
+        unusable = {item.id for item in excluded}
+        default_w = self.resources.settings.station_charge_power_w
+        stations = []
+        for record in records:
+            if record.station_id in unusable:
+                continue
+            x, y = model.projection.point_to_local(record.lon, record.lat)
+            power = record.charge_power_w
+            if power is None and record.swap_s is None:
+                power = default_w
+            stations.append(
+                DispatchStation(record.station_id, x, y, power, record.swap_s, record.pads)
+            )
+        core_drones = tuple(
+            Drone(
+                d.id,
+                d.vehicle,
+                depot_ids[tuple(d.start_depot)],
+                depot_ids[tuple(d.end_depot)],
+                dispatch.seconds(d.shift_start, departure),
+                dispatch.seconds(d.shift_end, departure),
+                d.max_trips,
+            )
+            for d in drones
+        )
+        try:
+            job = DispatchJob(tuple(depots), core_drones, tuple(customers), tuple(stations))
+        except ValueError as exc:
+            raise UnprocessableError(str(exc)) from exc
+        return job, excluded
+
+    def _depot_point(
+        self, model: CityModel, position: list[float], radius: float, safety_m: float, what: str
+    ) -> tuple[float, float]:
+        """A depot in local metres; 422 `depot_in_safety_zone` when it is too close to a
+        building."""
+        x, y, _ = local_point(model, position, radius, what)
+        depot = check_stop(model.index, (x, y, 0.0), safety_m)
+        if not depot.usable:
+            raise DepotInSafetyZone(
+                f"the {what} is {depot.clearance_m:.2f} m from building {depot.building_id!r}, "
+                f"inside the safety distance of {safety_m:g} m",
+                [
+                    ErrorItem(
+                        id=depot.building_id,
+                        field=what,
+                        reason="depot_in_safety_zone",
+                        message="depot inside a building's safety zone",
+                    )
+                ],
+            )
+        return x, y
 
     def _job(
         self,
@@ -330,11 +555,11 @@ def _finite_json(value: Any) -> str:
         raise NonFiniteResult("the plan holds an infinite or undefined number") from exc
 
 
-def _check_legs_covered(plan: DeliveryPlan, context: PlanningContext) -> None:
+def _check_legs_covered(trips: Sequence[Trip | TimedTrip], context: PlanningContext) -> None:
     """422 `outside_coverage` when a planned leg leaves the coverage, naming every such leg:
     the planner does not yet keep legs inside it, so such a plan is refused, never answered."""
     leaving = []
-    for trip_index, trip in enumerate(plan.trips):
+    for trip_index, trip in enumerate(trips):
         for leg_index, leg in enumerate(trip.legs):
             origin, target = trip.stops[leg_index], trip.stops[leg_index + 1]
             item = leg_exit_item(
@@ -368,6 +593,7 @@ def _document(record: PlanRecord, rendered: render.RenderedPlan | None = None) -
         "unserved": rendered.unserved if rendered else json.loads(record.unserved_json),
         "excluded_stations": json.loads(record.excluded_stations_json),
         "route": rendered.route if rendered else _stored_route(record),
+        **(json.loads(record.dispatch_json) if record.dispatch_json else {}),
     }
 
 

@@ -20,6 +20,7 @@ from core.routing.fleet_types import (
     TimedCustomer,
     TimedStop,
     TimedTrip,
+    default_reserve_wh,
 )
 from core.routing.plan import plan_deliveries
 from core.routing.problem import RoutingProblem
@@ -65,6 +66,7 @@ __all__ = [
     "Unserved",
     "UnservedNode",
     "UnservedReason",
+    "default_reserve_wh",
     "plan_deliveries",
     "plan_fleet",
     "solve",

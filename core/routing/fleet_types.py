@@ -27,6 +27,7 @@ __all__ = [
     "TimedCustomer",
     "TimedStop",
     "TimedTrip",
+    "default_reserve_wh",
 ]
 
 DEFAULT_RESERVE_FRACTION = 0.15
@@ -193,25 +194,32 @@ class DispatchJob:
 @dataclass(frozen=True)
 class DispatchOptions:
     """The objective, the battery reserve every drone keeps (None: DEFAULT_RESERVE_FRACTION
-    of its battery), the wall-clock budget of the whole call and the seed."""
+    of its battery) and what is kept back on top of it (the service's rounding allowance),
+    the wall-clock budget of the whole call and the seed."""
 
     objective: Objective = Objective.ENERGY
     reserve_wh: float | None = None
+    extra_reserve_wh: float = 0.0
     time_budget_s: float = 20.0
     seed: int = 0
 
     def __post_init__(self) -> None:
         _require(self.objective in tuple(Objective), "unknown objective")
-        _finite(time_budget_s=self.time_budget_s)
+        _finite(time_budget_s=self.time_budget_s, extra_reserve_wh=self.extra_reserve_wh)
+        _require(self.extra_reserve_wh >= 0, "extra_reserve_wh must be >= 0")
         _require(self.time_budget_s > 0, "time_budget_s must be > 0")
         if self.reserve_wh is not None:
             _finite(reserve_wh=self.reserve_wh)
             _require(self.reserve_wh >= 0, "reserve_wh must be >= 0")
 
     def reserve_for(self, vehicle: Vehicle) -> float:
-        if self.reserve_wh is None:
-            return DEFAULT_RESERVE_FRACTION * vehicle.battery_wh
-        return self.reserve_wh
+        """The energy `vehicle` keeps back: the reserve and the extra."""
+        return default_reserve_wh(vehicle, self.reserve_wh) + self.extra_reserve_wh
+
+
+def default_reserve_wh(vehicle: Vehicle, reserve_wh: float | None) -> float:
+    """`reserve_wh`, or DEFAULT_RESERVE_FRACTION of the battery when None."""
+    return DEFAULT_RESERVE_FRACTION * vehicle.battery_wh if reserve_wh is None else reserve_wh
 
 
 @dataclass(frozen=True)
