@@ -540,7 +540,7 @@ class _Dispatch:
             customers = _inner_customers(route, self.num_customers)
             release = max(self.job.customers[n - 1].release_s for n in customers)
             charge = self._depot_charge_s(route[0], used)
-            take_off = max(clock + charge, release)
+            take_off = self._take_off(route, max(clock + charge, release), loads[0], legs)
             stops = [self._stop(route[0], clock, take_off, charge, used, battery, loads[0])]
             trip_legs: list[LegResult] = []
             used, clock = 0.0, take_off
@@ -598,7 +598,20 @@ class _Dispatch:
                 used,
             )
         leave = service + parcel.service_s
-        return self._stop(node, arrival, leave, 0.0, used, battery, on_board), leave, used
+        stop = self._stop(node, arrival, leave, 0.0, used, battery, on_board, parcel.service_s)
+        return stop, leave, used
+
+    def _take_off(self, route: Sequence[int], ready: float, load: float, legs: _Planner) -> float:
+        """When the trip leaves: when it is ready, or later so that it lands at its first
+        stop as that parcel's window opens (a drone waits at the depot, not at a door)."""
+        first = route[1]
+        if not 1 <= first <= self.num_customers:
+            return ready
+        leg = legs.leg(route[0], first, load)
+        assert isinstance(leg, LegResult)
+        arrival = ready + leg.duration_s
+        service = _service_start(self.job.customers[first - 1].time_windows, arrival)
+        return ready if service is None else ready + (service - arrival)
 
     def _depot_charge_s(self, node: int, used_wh: float) -> float:
         depot = self.depot_of(node)
@@ -614,6 +627,7 @@ class _Dispatch:
         used: float,
         battery: float,
         on_board: float,
+        service: float = 0.0,
     ) -> TimedStop:
         depot = self.depot_of(node)
         station = self.station_of(node)
@@ -630,7 +644,7 @@ class _Dispatch:
             y_m=float(self.xy[node, 1]),
             arrival_s=arrival,
             departure_s=departure,
-            waiting_s=max(departure - arrival - charge, 0.0),
+            waiting_s=max(departure - arrival - charge - service, 0.0),
             charge_s=charge,
             energy_since_charge_wh=used,
             battery_left_wh=battery - used,
