@@ -85,6 +85,10 @@ _PRIORITY_STEPS = 10
 higher priorities are kept, while any parcel still beats the cost of serving it."""
 _MARGIN = ESTIMATE_MARGIN
 """Real legs fly around buildings: the flight time is estimated with the energy's margin."""
+_RETRY = (UnservedReason.TIME_WINDOW, UnservedReason.NO_VEHICLE_FITS)
+"""Reasons a second chance on real legs may overturn (the others are final)."""
+_REPAIR_RESERVE = 0.1
+"""Share of the budget the second chance leaves untouched: rendering and verification."""
 _GRAMS = 1000
 _TOLERANCE = 1e-9
 
@@ -142,6 +146,16 @@ class _Pads:
 
     def hold(self, node: int, start_s: float, end_s: float, drone_id: str) -> None:
         bisect.insort(self.held.setdefault(node, []), (start_s, end_s, drone_id))
+
+    def take(self, drone_id: str) -> list[tuple[int, float, float]]:
+        """Release the drone's charges and return them, to give them back (`give`)."""
+        mine = [(n, a, b) for n, spans in self.held.items() for a, b, d in spans if d == drone_id]
+        self.release(drone_id)
+        return mine
+
+    def give(self, drone_id: str, charges: list[tuple[int, float, float]]) -> None:
+        for node, start_s, end_s in charges:
+            self.hold(node, start_s, end_s, drone_id)
 
 
 class _Dispatch:
@@ -224,14 +238,79 @@ class _Dispatch:
     def run(self) -> FleetPlan:
         candidates = [n for n in range(1, 1 + self.num_customers) if self._screen(n)]
         routes = self._search(candidates)
-        plans: list[DronePlan] = []
+        orders: list[list[list[int]]] = []
+        days: list[list[TimedTrip]] = []
         for k, drone in enumerate(self.job.drones):
-            orders = routes.get(k, [])
-            plans.append(DronePlan(drone.id, drone.vehicle, tuple(self._day(drone, orders))))
+            order, day = self._day(drone, routes.get(k, []))
+            orders.append(order)
+            days.append(day)
+        retry = [n for n in candidates if n in self.unserved and self.unserved[n].reason in _RETRY]
+        for node in sorted(retry, key=self._opens):
+            self._reinsert(node, orders, days)
         return FleetPlan(
-            drones=tuple(plans),
+            drones=tuple(
+                DronePlan(d.id, d.vehicle, tuple(day))
+                for d, day in zip(self.job.drones, days, strict=True)
+            ),
             unserved=tuple(self.unserved[n] for n in sorted(self.unserved)),
         )
+
+    def _opens(self, node: int) -> float:
+        windows = self.job.customers[node - 1].time_windows
+        return min((a for a, _ in windows), default=0.0)
+
+    # -- 5. a second chance on real legs ---------------------------------------------------
+    def _reinsert(
+        self, node: int, orders: list[list[list[int]]], days: list[list[TimedTrip]]
+    ) -> None:
+        """A parcel the search left out, or whose window its drone's real legs missed, gets
+        a trip of its own in the day of the first drone whose day still holds with it (every
+        window, shift, trip limit and pad re-checked on real legs). Spends at most what is
+        left of the budget beyond a reserve for rendering, and never times out the plan."""
+        parcel = self.job.customers[node - 1]
+        kept = self.unserved.pop(node)
+        fleet = sorted(range(len(self.job.drones)), key=lambda k: len(orders[k]))
+        for k in fleet:
+            drone = self.job.drones[k]
+            if parcel.payload_kg > drone.vehicle.max_payload_kg + 1e-9:
+                continue
+            takeoffs = [t.stops[0].departure_s for t in days[k]]
+            around = bisect.bisect(takeoffs, self._opens(node))
+            for p in sorted(range(len(orders[k]) + 1), key=lambda p: abs(p - around)):
+                if self.deadline - time.monotonic() < _REPAIR_RESERVE * self.options.time_budget_s:
+                    self.unserved.setdefault(node, kept)
+                    return
+                trial = [*orders[k][:p], [node], *orders[k][p:]]
+                try:
+                    day = self._trial(drone, trial, node)
+                except PlanningTimeoutError:
+                    self.unserved.setdefault(node, kept)
+                    return
+                if node in self.unserved:
+                    return  # its own legs ruled it out, with their reason
+                if day is not None:
+                    orders[k], days[k] = trial, day
+                    return
+        self.unserved[node] = kept
+
+    def _trial(self, drone: Drone, orders: list[list[int]], node: int) -> list[TimedTrip] | None:
+        """The drone's day with `orders` (`node` added), if it holds on real legs; else None,
+        its day unchanged and its pads given back."""
+        saved = self.pads.take(drone.id)
+        before = set(self.unserved)
+        timed: list[TimedTrip] | _Violation | None = None
+        try:
+            routes = self._realise(drone, orders)
+            lost = set(self.unserved) - before - {node}
+            if not lost and (drone.max_trips is None or len(routes) <= drone.max_trips):
+                timed = self._time(drone, routes)
+        finally:
+            if not isinstance(timed, list):
+                for other in set(self.unserved) - before - {node}:
+                    del self.unserved[other]  # still served by the day kept
+                self.pads.release(drone.id)
+                self.pads.give(drone.id, saved)
+        return timed if isinstance(timed, list) else None
 
     # -- 1. what no drone could serve alone ------------------------------------------------
     def _screen(self, node: int) -> bool:
@@ -434,8 +513,11 @@ class _Dispatch:
         )
 
     # -- 3 and 4. real legs and the clock ----------------------------------------------------
-    def _day(self, drone: Drone, orders: list[list[int]]) -> list[TimedTrip]:
-        """The drone's trips on real legs, re-timed; parcels dropped until the day holds."""
+    def _day(
+        self, drone: Drone, orders: list[list[int]]
+    ) -> tuple[list[list[int]], list[TimedTrip]]:
+        """The drone's trips on real legs, re-timed; parcels dropped until the day holds.
+        Returns the customer orders kept and the day."""
         while True:
             self.remaining_s()
             orders = [[n for n in o if n not in self.unserved] for o in orders]
@@ -455,7 +537,7 @@ class _Dispatch:
                 self.pads.release(drone.id)
                 self.drop(timed.node, timed.reason, timed.message)
                 continue
-            return timed
+            return orders, timed
 
     def _loads(self, drone: Drone, order: list[int]) -> list[list[int]]:
         """`order` cut into consecutive trips the drone can lift: the search may answer an
