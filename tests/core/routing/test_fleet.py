@@ -7,6 +7,7 @@ import itertools
 
 import numpy as np
 import pytest
+import pyvrp
 
 from core.airspace.obstacles import ObstacleIndex
 from core.energy import path_energy_wh
@@ -22,6 +23,7 @@ from core.routing import (
     StopKind,
     TimedCustomer,
     UnservedReason,
+    fleet,
     plan_fleet,
 )
 from tests.core.routing.fake_legs import FakeLegPlanner
@@ -197,3 +199,21 @@ def test_separate_start_and_end_depots() -> None:
     assert trips[0].stops[0].id == "d" and trips[-1].stops[-1].id == "e"
     assert all(t.stops[-1].id == "d" for t in trips[:-1])
     _check(job, plan, 0.15 * VEHICLE.battery_wh)
+
+
+def test_parcels_the_search_leaves_out_get_a_second_chance_on_real_legs(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    # A search that serves nothing: every parcel must then find a trip of its own in a day
+    # that still holds on real legs, windows and pads included.
+    def nothing(data: pyvrp.ProblemData, *_: object) -> pyvrp.Solution:
+        return pyvrp.Solution(data, [])
+
+    monkeypatch.setattr(fleet, "search_vrp", nothing)
+    job = DispatchJob((DEPOT,), _fleet(2), _customers(11, 6, span=400.0), _stations(11, 2))
+    plan = plan_fleet(job, NO_CITY, PARAMS, DispatchOptions(time_budget_s=20), FakeLegPlanner())
+    _check(job, plan, 0.15 * VEHICLE.battery_wh)
+    assert not plan.unserved
+    assert all(
+        sum(s.kind == StopKind.CUSTOMER for s in t.stops) == 1 for d in plan.drones for t in d.trips
+    )
