@@ -217,3 +217,30 @@ def test_parcels_the_search_leaves_out_get_a_second_chance_on_real_legs(
     assert all(
         sum(s.kind == StopKind.CUSTOMER for s in t.stops) == 1 for d in plan.drones for t in d.trips
     )
+
+
+def test_a_parcel_with_two_windows_is_handed_over_in_one_of_them() -> None:
+    # The first window closes before any drone gets there: the second one serves.
+    customers = tuple(
+        TimedCustomer(
+            f"c{k}",
+            300.0 + 50 * k,
+            200.0,
+            1.0,
+            time_windows=((0.0, 5.0), (2 * HOUR + 600 * k, 3 * HOUR + 600 * k)),
+            service_s=60.0,
+        )
+        for k in range(3)
+    )
+    job = DispatchJob((DEPOT,), _fleet(2), customers)
+    plan = plan_fleet(job, NO_CITY, PARAMS, DispatchOptions(time_budget_s=20), FakeLegPlanner())
+    _check(job, plan, 0.15 * VEHICLE.battery_wh)
+    assert not plan.unserved
+    handed = [
+        s.departure_s - 60.0
+        for d in plan.drones
+        for t in d.trips
+        for s in t.stops
+        if s.kind == StopKind.CUSTOMER
+    ]
+    assert all(begin >= 2 * HOUR for begin in handed)
