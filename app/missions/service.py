@@ -13,7 +13,7 @@ from __future__ import annotations
 import io
 import json
 import zipfile
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 from sqlalchemy.orm import Session
@@ -41,9 +41,11 @@ from app.planning import (
     planning_slot,
     request_budget,
 )
+from app.plans import dispatch
 from app.plans.repository import PlanRepository
 from app.plans.schemas import PlanRequest
 from app.resources import Resources
+from app.vehicles.service import VehicleService
 from core import (
     Mission,
     MissionOptions,
@@ -96,7 +98,8 @@ class MissionService:
             raise PlanNotFound(f"no plan with id {plan_id!r}")
         request = PlanRequest.model_validate_json(record.request_json)
         parcels = {delivery.id: delivery.payload_kg for delivery in request.deliveries}
-        trips = route_trips(json.loads(record.route_json), parcels)
+        route = json.loads(record.route_json)
+        trips = route_trips(route, parcels)
         if query.trip is not None:
             chosen = [trip for trip in trips if trip.number == query.trip]
             if not chosen:
@@ -104,8 +107,22 @@ class MissionService:
             trips = chosen
         planned_version = record.city_version
         budget = request_budget(self.arrived_s, None, self.resources.settings)
-        context = load_context(self.session, self.resources, request, self.tenant_id, budget)
-        missions = self._missions(trips, context, budget, request.options, query, planned_version)
+        resolve = VehicleService(self.session, self.tenant_id).resolve
+        vehicles = dispatch.trip_vehicles(request, route, resolve)
+        choice = dispatch.plan_choice(request)
+        context = load_context(self.session, self.resources, choice, self.tenant_id, budget)
+        missions = [
+            mission
+            for trip in trips
+            for mission in self._missions(
+                [trip],
+                replace(context, vehicle=vehicles.get(trip.number, context.vehicle)),
+                budget,
+                request.options,
+                query,
+                planned_version,
+            )
+        ]
         return _render(f"plan-{plan_id}", missions, context, query, single=query.trip is not None)
 
     def for_path(self, request: PathRequest, query: MissionQuery) -> MissionFile:

@@ -31,6 +31,7 @@ from app.paths.geometry import (
     render_leg,
     rounded,
 )
+from app.paths.schemas import VehicleChoice
 from app.plans.render import STOP_KINDS, RenderedPlan, with_ids_and_bbox
 from app.plans.schemas import FleetVehicle, PlanRequest
 from core import FleetPlan, StopKind, Vehicle
@@ -64,6 +65,44 @@ def fleet_entries(request: PlanRequest) -> list[FleetVehicle]:
     return [FleetVehicle(vehicle_id=request.vehicle_id, vehicle=request.vehicle)]
 
 
+def _drone_ids(entries: Sequence[FleetVehicle]) -> list[tuple[int, str]]:
+    """(entry index, drone id) of every drone, `count` expanded: an entry's `id` (numbered
+    `-1`, `-2`, ... with a count), else its vehicle_id or `drone`, numbered across the fleet."""
+    out: list[tuple[int, str]] = []
+    numbered: dict[str, int] = {}
+    for index, entry in enumerate(entries):
+        base = entry.id or entry.vehicle_id or "drone"
+        for k in range(entry.count):
+            if entry.id is not None:
+                out.append((index, entry.id if entry.count == 1 else f"{entry.id}-{k + 1}"))
+            else:
+                numbered[base] = numbered.get(base, 0) + 1
+                out.append((index, f"{base}-{numbered[base]}"))
+    return out
+
+
+def drone_choices(request: PlanRequest) -> dict[str, VehicleChoice]:
+    """Per drone id of a stored fleet plan, its vehicle (for the readers of its route:
+    missions and the view fly each trip with its own drone's profile)."""
+    entries = fleet_entries(request)
+    return {
+        ident: VehicleChoice.model_construct(
+            city_id=request.city_id,
+            vehicle_id=entries[index].vehicle_id,
+            vehicle=entries[index].vehicle,
+        )
+        for index, ident in _drone_ids(entries)
+    }
+
+
+def plan_choice(request: PlanRequest) -> VehicleChoice:
+    """The vehicle a reader of the plan loads the city with: the request's, or the first
+    drone's."""
+    if request.vehicle_id is not None or request.vehicle is not None:
+        return request
+    return next(iter(drone_choices(request).values()))
+
+
 def expand(
     request: PlanRequest,
     departure: datetime,
@@ -79,40 +118,35 @@ def expand(
     drones: list[FleetDrone] = []
     seen: set[str] = set()
     duplicates: list[ErrorItem] = []
-    numbered: dict[str, int] = {}
-    for index, entry in enumerate(entries):
-        vehicle = resolve(entry.vehicle_id, entry.vehicle)
-        base = entry.id or entry.vehicle_id or "drone"
-        start = entry.start_depot or request.depot
-        for k in range(entry.count):
-            if entry.id is not None:
-                ident = entry.id if entry.count == 1 else f"{entry.id}-{k + 1}"
-            else:
-                numbered[base] = numbered.get(base, 0) + 1
-                ident = f"{base}-{numbered[base]}"
-            if ident in seen:
-                duplicates.append(
-                    ErrorItem(
-                        index=index,
-                        id=ident,
-                        field=f"vehicles[{index}].id",
-                        reason="duplicate_id",
-                        message="id used by an earlier drone",
-                    )
-                )
-            seen.add(ident)
-            drones.append(
-                FleetDrone(
+    vehicles: dict[int, Vehicle] = {}
+    for index, ident in _drone_ids(entries):
+        entry = entries[index]
+        if index not in vehicles:
+            vehicles[index] = resolve(entry.vehicle_id, entry.vehicle)
+        if ident in seen:
+            duplicates.append(
+                ErrorItem(
+                    index=index,
                     id=ident,
-                    vehicle_id=entry.vehicle_id,
-                    vehicle=vehicle,
-                    start_depot=list(start),
-                    end_depot=list(entry.end_depot or start),
-                    shift_start=entry.shift_start or departure,
-                    shift_end=entry.shift_end or departure + DEFAULT_SHIFT,
-                    max_trips=entry.max_trips,
+                    field=f"vehicles[{index}].id",
+                    reason="duplicate_id",
+                    message="id used by an earlier drone",
                 )
             )
+        seen.add(ident)
+        start = entry.start_depot or request.depot
+        drones.append(
+            FleetDrone(
+                id=ident,
+                vehicle_id=entry.vehicle_id,
+                vehicle=vehicles[index],
+                start_depot=list(start),
+                end_depot=list(entry.end_depot or start),
+                shift_start=entry.shift_start or departure,
+                shift_end=entry.shift_end or departure + DEFAULT_SHIFT,
+                max_trips=entry.max_trips,
+            )
+        )
     if duplicates:
         raise DuplicateDroneId(errors=duplicates)
     return drones
@@ -378,3 +412,29 @@ def _stop_feature(
             "drone": drone_id,
         },
     }
+
+
+def trip_drones(route: dict[str, Any]) -> dict[int, str]:
+    """Which drone flies each trip of a stored fleet route."""
+    return {
+        f["properties"]["trip"]: f["properties"]["drone"]
+        for f in route["features"]
+        if f["properties"].get("drone") is not None
+    }
+
+
+def trip_vehicles(request: PlanRequest, route: dict[str, Any], resolve: Any) -> dict[int, Vehicle]:
+    """The vehicle flying each trip of a stored plan's route, resolved with
+    `resolve(vehicle_id, profile)`; empty for a single-drone plan (its one vehicle flies
+    every trip)."""
+    if not request.is_fleet:
+        return {}
+    choices = drone_choices(request)
+    cache: dict[str, Vehicle] = {}
+    out: dict[int, Vehicle] = {}
+    for trip, drone in trip_drones(route).items():
+        if drone not in cache:
+            choice = choices[drone]
+            cache[drone] = resolve(choice.vehicle_id, choice.vehicle)
+        out[trip] = cache[drone]
+    return out

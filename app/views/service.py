@@ -20,9 +20,11 @@ from app.cities.projection import LocalProjection
 from app.cities.repository import CityRepository
 from app.errors import PlanNotFound
 from app.planning import load_context, request_budget
+from app.plans import dispatch
 from app.plans.repository import PlanRepository
 from app.plans.schemas import PlanRequest
 from app.resources import Resources
+from app.vehicles.service import VehicleService
 from core import Vehicle, energy_rates
 
 NEAR_ROUTE_M = 150.0
@@ -56,11 +58,14 @@ class ViewService:
         route = json.loads(record.route_json)
         summary = json.loads(record.summary_json)
         budget = request_budget(time.monotonic(), None, self.resources.settings)
-        context = load_context(self.session, self.resources, request, self.tenant_id, budget)
+        resolve = VehicleService(self.session, self.tenant_id).resolve
+        vehicles = dispatch.trip_vehicles(request, route, resolve)
+        choice = dispatch.plan_choice(request)
+        context = load_context(self.session, self.resources, choice, self.tenant_id, budget)
         legs = [f for f in route["features"] if f["properties"]["kind"] == "leg"]
         stops = [f for f in route["features"] if f["geometry"]["type"] == "Point"]
         parcels = {d.id: d.payload_kg for d in request.deliveries}
-        battery_wh = context.vehicle.battery_wh
+        battery_wh = max([context.vehicle.battery_wh, *(v.battery_wh for v in vehicles.values())])
         return {
             "plan_id": record.id,
             "city": {"id": record.city_id, "name": city_name, "attribution": attribution},
@@ -70,7 +75,13 @@ class ViewService:
             "buildings": self._buildings(legs, context.model),
             "volumes": restriction_volumes(record.city_id),
             "legs": [
-                _leg(leg, stops, context.vehicle, battery_wh, context.model.projection)
+                _leg(
+                    leg,
+                    stops,
+                    vehicles.get(leg["properties"]["trip"], context.vehicle),
+                    battery_wh,
+                    context.model.projection,
+                )
                 for leg in legs
             ],
             "stops": [_stop(stop, parcels) for stop in stops],

@@ -146,6 +146,11 @@ def test_a_fleet_plan_keeps_every_window_release_shift_battery_and_pad(
     # Read back unchanged.
     again = client.get(f"/v1/plans/{plan['id']}").json()
     assert again["drones"] == plan["drones"] and again["fleet"] == plan["fleet"]
+    # The mission and the view read fleet routes as any other.
+    last = plan["drones"][-1]["trips"][-1]["trip"]
+    mission = client.get(f"/v1/plans/{plan['id']}/mission?format=qgc&trip={last}")
+    assert mission.status_code == 200, mission.text
+    assert client.get(f"/v1/plans/{plan['id']}/view").status_code == 200
 
 
 def _the_checker_can_fail(job: dict[str, Any], plan: dict[str, Any], facts: FleetFacts) -> None:
