@@ -23,6 +23,7 @@ from app.jobs.documents import job_out
 from app.jobs.models import PlanJob
 from app.jobs.repository import JobRepository
 from app.jobs.schemas import JobOut, JobPage, JobStatus
+from app.plans import dispatch as fleet
 from app.plans.schemas import PlanRequest
 from app.plans.service import PlanAnswer, PlanService
 from app.resources import Resources
@@ -96,7 +97,16 @@ class JobService:
 
     def _check(self, planning: PlanService, request: PlanRequest) -> None:
         planning.validate(request)
-        VehicleService(self.session, self.tenant_id).resolve(request.vehicle_id, request.vehicle)
+        resolve = VehicleService(self.session, self.tenant_id).resolve
+        if request.is_fleet:
+            # A fleet's drones and times are refused at once too (the worker checks again,
+            # with departure_time's default then).
+            departure = request.departure_time or utcnow()
+            limit = self.resources.settings.max_drones_per_plan
+            drones = fleet.expand(request, departure, resolve, limit)
+            fleet.check_schedule(request, drones, departure)
+        else:
+            resolve(request.vehicle_id, request.vehicle)
         if request.callback_url is not None:
             check_callback_url(str(request.callback_url), self.resources.settings)
 

@@ -16,10 +16,12 @@ from fastapi.testclient import TestClient
 from app.cities.projection import LocalProjection
 from app.demo import DEMO_CENTER, demo_buildings
 from tests.app.helpers import assert_problem
+from tests.app.jobs.helpers import wait_for_job
 from tests.support.dispatch_check import FleetFacts, StationSpec, check_dispatch
 
 DEPARTURE = datetime.fromisoformat("2026-12-15T09:00:00+02:00")
 PROJECTION = LocalProjection(*DEMO_CENTER)
+ASYNC = {"Prefer": "respond-async"}
 STREETS_X = (-180.0, -90.0, 0.0, 90.0, 180.0)
 STREETS_Y = (-135.0, -45.0, 45.0, 135.0)
 """Crossings of the demo city's streets: clear of every block."""
@@ -303,3 +305,19 @@ def test_stations_store_power_swap_and_pads(client: TestClient, city: dict[str, 
     assert_problem(response, 422, "invalid_features")
     reasons = [e["reason"] for e in response.json()["errors"]]
     assert reasons == ["power_and_swap", "invalid_pads"]
+
+
+def test_an_asynchronous_fleet_plan_is_checked_at_once_and_planned_by_a_worker(
+    client: TestClient, city: dict[str, Any]
+) -> None:
+    bad = _fleet_job(city, deliveries=_deliveries(2))
+    bad["deliveries"][0]["time_windows"] = [[_clock(50), _clock(40)]]
+    refused = client.post("/v1/plans", json=bad, headers=ASYNC)
+    assert_problem(refused, 422, "invalid_schedule")
+    job = _fleet_job(city, deliveries=_deliveries(3))
+    accepted = client.post("/v1/plans", json=job, headers=ASYNC)
+    assert accepted.status_code == 202, accepted.text
+    done = wait_for_job(client, accepted.json()["id"])
+    assert done["status"] == "succeeded", done
+    plan = client.get(done["plan_url"]).json()
+    check_dispatch(job, plan, PROJECTION, _facts(plan, job, city))
