@@ -438,7 +438,7 @@ class _Dispatch:
                         location=len(depots) + k,
                         delivery=[math.ceil(parcel.payload_kg * _GRAMS - 1e-9)],
                         service_duration=math.ceil(parcel.service_s),
-                        tw_early=max(0, math.ceil(window_start)),
+                        tw_early=_early(window_start, window_end),
                         tw_late=_late(window_end),
                         release_time=max(0, math.ceil(parcel.release_s)),
                         prize=prize + prize * min(parcel.priority, _PRIORITY_STEPS) // 20,
@@ -502,7 +502,7 @@ class _Dispatch:
             start_depot=start,
             end_depot=self.depot_index[drone.end_depot],
             fixed_cost=prize // 2 if objective == Objective.VEHICLES else 0,
-            tw_early=max(0, math.ceil(drone.shift_start_s)),
+            tw_early=_early(drone.shift_start_s, drone.shift_end_s),
             tw_late=_late(drone.shift_end_s),
             unit_distance_cost=0 if objective == Objective.DURATION else 1,
             unit_duration_cost=1 if objective == Objective.DURATION else 0,
@@ -732,6 +732,12 @@ class _Dispatch:
             battery_left_wh=battery - used,
             payload_on_board_kg=on_board,
         )
+
+
+def _early(start_s: float, end_s: float) -> int:
+    """A window's or shift's start in whole seconds, rounded up, but never after its end
+    rounded down (a window shorter than a second): the real clock decides then."""
+    return min(max(0, math.ceil(start_s)), _late(end_s))
 
 
 def _late(end_s: float) -> int:

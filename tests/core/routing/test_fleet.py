@@ -244,3 +244,10 @@ def test_a_parcel_with_two_windows_is_handed_over_in_one_of_them() -> None:
         if s.kind == StopKind.CUSTOMER
     ]
     assert all(begin >= 2 * HOUR for begin in handed)
+
+
+def test_a_window_shorter_than_a_second_is_judged_on_the_clock() -> None:
+    customers = (TimedCustomer("c", 300.0, 0.0, 1.0, time_windows=((25.2, 25.7),)),)
+    job = DispatchJob((DEPOT,), _fleet(1), customers)
+    plan = plan_fleet(job, NO_CITY, PARAMS, DispatchOptions(time_budget_s=20), FakeLegPlanner())
+    assert [u.reason for u in plan.unserved] == [UnservedReason.TIME_WINDOW]
