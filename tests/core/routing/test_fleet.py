@@ -250,4 +250,6 @@ def test_a_window_shorter_than_a_second_is_judged_on_the_clock() -> None:
     customers = (TimedCustomer("c", 300.0, 0.0, 1.0, time_windows=((25.2, 25.7),)),)
     job = DispatchJob((DEPOT,), _fleet(1), customers)
     plan = plan_fleet(job, NO_CITY, PARAMS, DispatchOptions(time_budget_s=20), FakeLegPlanner())
-    assert [u.reason for u in plan.unserved] == [UnservedReason.TIME_WINDOW]
+    # The search's whole seconds cannot hold it; the real legs (about 25 s there) can.
+    assert not plan.unserved
+    _check(job, plan, 0.15 * VEHICLE.battery_wh)
