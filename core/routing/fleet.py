@@ -22,7 +22,11 @@ times, charging that takes time on a limited number of pads (issue 13).
    the real legs miss is dropped (`time_window`), a trip landing after the shift drops its
    last parcel (`no_vehicle_fits`), and the drone is re-timed: a late arrival is never
    answered. Drones are timed one after another against the pads the earlier ones hold, so
-   no station ever has more drones charging than pads.
+   no station ever has more drones charging than pads. A trip whose first stop is a parcel
+   takes off late enough to land as its window opens: drones wait at the depot, not at a door.
+5. A second chance on real legs: each parcel the search left out, or whose window its drone's
+   real legs missed, is tried as a trip of its own in every drone's day, at every place in
+   it; the first day that still holds (windows, shift, trips, pads) keeps it.
 
 Battery: the energy since the last charge never exceeds the battery less the reserve; a
 drone starts its shift full, recharges fully at the depot between trips and at every station
