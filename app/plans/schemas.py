@@ -205,7 +205,7 @@ class PlanRequest(VehicleChoice):
         default=None,
         exclude_if=lambda value: value is None,
         description="When the plan starts (RFC 3339 with an offset); times of the answer are "
-        "clock times from it. Default: when the request arrives.",
+        "clock times from it. Default: when the plan is computed (a job: when a worker takes it).",
     )
     depot: GroundPosition
     deliveries: list[Delivery] = Field(

@@ -253,3 +253,16 @@ def test_a_window_shorter_than_a_second_is_judged_on_the_clock() -> None:
     # The search's whole seconds cannot hold it; the real legs (about 25 s there) can.
     assert not plan.unserved
     _check(job, plan, 0.15 * VEHICLE.battery_wh)
+
+
+def test_when_not_all_fit_the_higher_priority_is_served() -> None:
+    # One trip of 3 kg: one of the two 2 kg parcels, the one of higher priority.
+    customers = (
+        TimedCustomer("low", 200.0, 100.0, 2.0, priority=0),
+        TimedCustomer("high", 200.0, -100.0, 2.0, priority=5),
+    )
+    job = DispatchJob((DEPOT,), _fleet(1, max_trips=1), customers)
+    plan = plan_fleet(job, NO_CITY, PARAMS, DispatchOptions(time_budget_s=20), FakeLegPlanner())
+    assert [(u.customer_id, u.reason) for u in plan.unserved] == [
+        ("low", UnservedReason.NO_VEHICLE_FITS)
+    ]
