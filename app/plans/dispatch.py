@@ -164,7 +164,8 @@ def check_schedule(request: PlanRequest, drones: Sequence[FleetDrone], departure
             value = getattr(entry, name)
             if value is not None and not low <= value <= high:
                 errors.append(_item(f"vehicles[{index}].{name}", "outside_horizon", None, None))
-        if entry.shift_start and entry.shift_end and entry.shift_end < entry.shift_start:
+        start = entry.shift_start or departure
+        if (entry.shift_end or start + DEFAULT_SHIFT) < start:
             errors.append(
                 _item(f"vehicles[{index}].shift_end", "shift_ends_before_start", None, None)
             )

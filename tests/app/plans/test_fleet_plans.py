@@ -276,6 +276,11 @@ def test_bad_fleet_input_is_refused_naming_the_item(
     shift["vehicles"][0]["shift_end"] = _clock(50)
     body = _bad(client, shift, "invalid_schedule")
     assert body["errors"][0]["field"] == "vehicles[0].shift_end"
+    # A shift ending before departure_time, its default start.
+    shift["vehicles"][0]["shift_start"] = None
+    shift["vehicles"][0]["shift_end"] = _clock(-30)
+    body = _bad(client, shift, "invalid_schedule")
+    assert body["errors"][0]["reason"] == "shift_ends_before_start"
 
     none = _fleet_job(city)
     none["vehicles"][0]["count"] = 0
