@@ -3,6 +3,9 @@
 Two layers: a sequencing engine that knows only nodes, demands and arc energies (engine.py,
 data in problem.py, out in solution.py), and the drone layer (plan.py) that sequences on
 estimates, flies every leg with the 3D leg planner and repairs until the battery holds.
+Fleet dispatch on the clock (issue 13: drones with shifts and trips, time windows, release
+times, charging that takes time on limited pads) is fleet.py, its types fleet_types.py: it
+states the fleet as a pyvrp.ProblemData for `search_vrp` and re-times real legs.
 """
 
 from core.routing.engine import DEFAULT_METHOD, METHODS, solve
