@@ -326,3 +326,29 @@ def test_an_asynchronous_fleet_plan_is_checked_at_once_and_planned_by_a_worker(
     assert done["status"] == "succeeded", done
     plan = client.get(done["plan_url"]).json()
     check_dispatch(job, plan, PROJECTION, _facts(plan, job, city))
+
+
+def test_max_trips_bounds_a_drone_and_vehicles_minimises_the_fleet(
+    client: TestClient, city: dict[str, Any]
+) -> None:
+    deliveries = _deliveries(3)
+    for delivery in deliveries:
+        delivery.update(payload_kg=2.0, time_windows=None, release_time=None, priority=0)
+    job = _fleet_job(city, deliveries=deliveries)
+    job["vehicles"] = [{"id": "one", "vehicle_id": city["vehicle"]["id"], "max_trips": 1}]
+    plan = client.post("/v1/plans", json=job).json()
+    assert [u["reason"] for u in plan["unserved"]] == ["no_vehicle_fits"] * 2
+    assert len(plan["drones"][0]["trips"]) == 1
+    facts = _facts(plan, job, city)
+    facts.max_trips = {"one": 1}
+    check_dispatch(job, plan, PROJECTION, facts)
+
+    for delivery in deliveries:
+        delivery["payload_kg"] = 0.5
+    job["vehicles"] = [{"vehicle_id": city["vehicle"]["id"], "count": 3}]
+    job["options"]["objective"] = "vehicles"
+    plan = client.post("/v1/plans", json=job).json()
+    assert plan["status"] == "complete", plan["unserved"]
+    assert plan["fleet"]["drones"] == 3 and plan["fleet"]["drones_used"] == 1
+    assert plan["fleet"]["objective"] == "vehicles"
+    check_dispatch(job, plan, PROJECTION, _facts(plan, job, city))
