@@ -74,10 +74,12 @@ from core.routing.types import (
 from core.routing.vrp_search import search_vrp
 
 _SEARCH_SHARE = 0.35
-_SEARCH_BASE_S = 1.0
-_SEARCH_PER_CUSTOMER_S = 0.03
-"""The search gets 1 s + 30 ms per parcel, at most 35 % of the budget left: real legs, which
-cost far more per parcel, get the rest."""
+_SEARCH_BASE_S = 0.5
+_SEARCH_PER_CUSTOMER_S = 0.02
+"""The search gets 0.5 s + 20 ms per parcel (2.5 s for 100), at most 35 % of the budget
+left: real legs, which cost far more per parcel, get the rest. Measured on 100-parcel
+Marunouchi-sized fleets (fake legs, 3 seeds): 2 s instead of 4 s gave the same plans twice
+and +2.6 % energy once."""
 
 _ENERGY_UNIT_WH = 0.01
 """PyVRP works in integers: energy in units of 10 mWh (a 60 Wh battery is 6000)."""
