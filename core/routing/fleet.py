@@ -576,12 +576,19 @@ class _Dispatch:
                 continue
             found = insert_stations(legs.problem(), order, start, land)
             if found is None:
+                if len(order) == 1 and start == land == 0 and legs.reachable(order[0]):
+                    # Out of reach only on the estimate: real legs serve it (plan.py decides
+                    # reach on real legs, and has just flown them).
+                    pending.insert(0, (order, land))
+                    continue
                 if len(order) == 1:
+                    for node, item in legs.unserved.items():
+                        self.unserved.setdefault(node, item)  # the real legs' reason first
                     self.drop(
                         order[0],
                         UnservedReason.UNREACHABLE,
                         "no route from the drone's depot and back, even via charging "
-                        "stations, stays within the battery less the reserve on real legs",
+                        "stations, stays within the battery less the reserve",
                     )
                     continue
                 half = len(order) // 2

@@ -99,7 +99,9 @@ def _check(job: DispatchJob, plan: FleetPlan, reserve_wh: float) -> None:
                     parcel = parcels[b.id]
                     begin = b.departure_s - parcel.service_s
                     assert begin >= b.arrival_s - 1e-9
-                    assert any(w0 - 1e-9 <= begin <= w1 + 1e-9 for w0, w1 in parcel.time_windows)
+                    assert not parcel.time_windows or any(
+                        w0 - 1e-9 <= begin <= w1 + 1e-9 for w0, w1 in parcel.time_windows
+                    )
                 elif b.kind == StopKind.STATION:
                     station = stations[b.id]
                     assert b.charge_s == pytest.approx(station.charge_s(used))
@@ -266,3 +268,15 @@ def test_when_not_all_fit_the_higher_priority_is_served() -> None:
     assert [(u.customer_id, u.reason) for u in plan.unserved] == [
         ("low", UnservedReason.NO_VEHICLE_FITS)
     ]
+
+
+def test_reach_is_decided_on_real_legs_not_on_the_estimate() -> None:
+    # 1650 m out and back: about 54 Wh on the 1.1 x estimate, 48.5 Wh on the straight real
+    # legs, against 51 Wh usable: served, as the single-drone layer would.
+    customers = (TimedCustomer("far", 1650.0, 0.0, 1.0),)
+    job = DispatchJob((DEPOT,), _fleet(1), customers)
+    plan = plan_fleet(
+        job, NO_CITY, PARAMS, DispatchOptions(time_budget_s=20), FakeLegPlanner(detour=0.0)
+    )
+    assert not plan.unserved
+    _check(job, plan, 0.15 * VEHICLE.battery_wh)
