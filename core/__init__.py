@@ -7,7 +7,8 @@ here only (a test enforces that too); the subpackages are the core's own busines
 - One leg: `plan_leg(start, goal, obstacles, vehicle, params, payload_kg)` -> `LegResult` or
   `LegFailure` (`core.leg`).
 - Many stops: `plan_deliveries(job, obstacles, vehicle, params, options)` -> `DeliveryPlan`
-  (`core.routing`).
+  (`core.routing`); a fleet with clock time: `plan_fleet(job, obstacles, params, options)` ->
+  `FleetPlan`.
 - The sky: `ObstacleIndex(buildings)`, built once per set of buildings; `AirspaceChecker`, the
   one rule of what is clear (`core.airspace`); `check_stop`, whether a point is usable as a stop.
 - The independent checks: `verify_path` and `violations` against the real prisms (shapely),
@@ -72,18 +73,32 @@ from core.model import (
 )
 from core.routing import (
     DEFAULT_METHOD,
+    DEFAULT_RESERVE_FRACTION,
     METHODS,
     ChargingStation,
     Customer,
     DeliveryJob,
     DeliveryPlan,
+    DispatchDepot,
+    DispatchJob,
+    DispatchOptions,
+    DispatchStation,
+    Drone,
+    DronePlan,
+    FleetPlan,
+    Objective,
     RoutingOptions,
     Stop,
     StopKind,
+    TimedCustomer,
+    TimedStop,
+    TimedTrip,
     Trip,
     Unserved,
     UnservedReason,
+    default_reserve_wh,
     plan_deliveries,
+    plan_fleet,
 )
 from core.routing.plan import LegPlanner
 from core.routing.restricted import (
@@ -99,6 +114,7 @@ from core.verify_fcl import FclReport, fcl_check, fcl_scene_for, fcl_violations
 
 __all__ = [
     "DEFAULT_METHOD",
+    "DEFAULT_RESERVE_FRACTION",
     "MAX_ALTITUDE_M",
     "MAX_LEG_SAMPLES",
     "MAX_PATH_STRETCH",
@@ -120,10 +136,17 @@ __all__ = [
     "DecisionAction",
     "DeliveryJob",
     "DeliveryPlan",
+    "DispatchDepot",
+    "DispatchJob",
+    "DispatchOptions",
+    "DispatchStation",
+    "Drone",
+    "DronePlan",
     "Envelope",
     "EnvelopeLayer",
     "FailureReason",
     "FclReport",
+    "FleetPlan",
     "FloatArray",
     "ItemKind",
     "KeepOut",
@@ -137,6 +160,7 @@ __all__ = [
     "MissionOptions",
     "MissionStop",
     "MissionStopKind",
+    "Objective",
     "ObstacleIndex",
     "OutOfRangeError",
     "PlanningParams",
@@ -152,6 +176,9 @@ __all__ = [
     "Strategy",
     "ThinningError",
     "ThinningOptions",
+    "TimedCustomer",
+    "TimedStop",
+    "TimedTrip",
     "Trip",
     "UnsafePathError",
     "Unserved",
@@ -163,6 +190,7 @@ __all__ = [
     "building_coverage",
     "building_envelopes",
     "check_stop",
+    "default_reserve_wh",
     "energy_rates",
     "entered_volumes",
     "fcl_check",
@@ -177,6 +205,7 @@ __all__ = [
     "path_length_m",
     "plan_deliveries",
     "plan_deliveries_in_window",
+    "plan_fleet",
     "plan_horizon_s",
     "plan_leg",
     "plan_leg_in_window",

@@ -20,6 +20,7 @@ from app.restrictions.service import core_restriction
 from core import (
     DeliveryJob,
     DeliveryPlan,
+    DispatchJob,
     KeepOutVolume,
     PlanningParams,
     Restriction,
@@ -131,6 +132,31 @@ def refuse_stops_inside(
     ]
     horizon = plan_horizon_s(job, vehicle, params)
     refuse_ends_inside(airspace, points, departure, horizon, options.safety_distance_m)
+
+
+def refuse_fleet_stops_inside(
+    airspace: CityAirspace, job: DispatchJob, request: PlanRequest, departure: datetime
+) -> tuple[KeepOutVolume, ...]:
+    """`refuse_ends_inside` for a fleet's depots, deliveries and stations, judged over the
+    whole of the fleet's shifts; the volumes active at any moment of them, which every leg
+    of the fleet keeps out of (the leg's own window inside the shifts is not known before
+    the plan is: keeping out of all of them is the safe side)."""
+    if not airspace.restrictions:
+        return ()
+    horizon_s = max(drone.shift_end_s for drone in job.drones)
+    points = [(coverage_item(f"depots[{d.id}]", None, d.id), d.x_m, d.y_m) for d in job.depots]
+    points += [
+        (coverage_item(f"deliveries[{i}].location", i, c.id), c.x_m, c.y_m)
+        for i, c in enumerate(job.customers)
+    ]
+    points += [
+        (coverage_item(f"charging_stations[{s.id}]", None, s.id), s.x_m, s.y_m)
+        for s in job.stations
+    ]
+    pad_m = request.options.safety_distance_m
+    refuse_ends_inside(airspace, points, departure, horizon_s, pad_m)
+    begin = departure.timestamp()
+    return active_volumes(airspace.restrictions, begin, begin + horizon_s)
 
 
 def avoided(
