@@ -25,7 +25,7 @@ from shapely.geometry import shape
 
 from bench.tokyo_plan import pick_depot, street_points
 from core.airspace.obstacles import ObstacleIndex
-from core.mission.items import MissionOptions, MissionStop, StopKind, build_mission
+from core.mission.items import MissionOptions, MissionStop, MissionStopKind, build_mission
 from core.mission.thinning import ThinningOptions
 from core.model import Building, PlanningParams, Vehicle
 from core.routing import Customer, DeliveryJob, RoutingOptions, plan_deliveries
@@ -93,7 +93,7 @@ def run_city(name: str, args: argparse.Namespace) -> None:
     times, per_100m, deviations, clearances, items = [], [], [], [], []
     for number, trip in enumerate(plan.trips):
         stops = [
-            MissionStop(StopKind(s.kind.replace("station", "charging_station")), s.id)
+            MissionStop(MissionStopKind(s.kind.replace("station", "charging_station")), s.id)
             for s in trip.stops
         ]
         began = time.perf_counter()
