@@ -552,6 +552,20 @@ class PlanningTimeout(UnprocessableError):
     )
 
 
+class FleetReplanUnsupported(UnprocessableError):
+    code = "fleet_replan_unsupported"
+    title = "A fleet plan cannot be re-planned in flight"
+    meaning = (
+        "Re-planning keeps the flown part of one drone's route and plans the rest from its "
+        "position; a fleet plan has several drones on the clock, which this does not carry yet."
+    )
+    remedy = (
+        "Post a new fleet plan with the deliveries not yet made (`POST /v1/plans`, with "
+        "`departure_time` now); `GET .../restrictions/{rid}/affected-plans` tells which plans "
+        "need it."
+    )
+
+
 class InRestrictedAirspace(UnprocessableError):
     code = "in_restricted_airspace"
     title = "A position lies inside restricted airspace active at that time"

@@ -26,7 +26,14 @@ from typing import Any
 from sqlalchemy.orm import Session
 
 from app.cities.projection import LocalProjection
-from app.errors import ErrorItem, PlanningFailed, PlanningTimeout, PlanNotFound, UnprocessableError
+from app.errors import (
+    ErrorItem,
+    FleetReplanUnsupported,
+    PlanningFailed,
+    PlanningTimeout,
+    PlanNotFound,
+    UnprocessableError,
+)
 from app.paths.geometry import (
     DURATION_DECIMALS,
     ENERGY_DECIMALS,
@@ -80,6 +87,10 @@ class ReplanService:
         if old is None:
             raise PlanNotFound(f"no plan with id {plan_id!r}")
         request = PlanRequest.model_validate_json(old.request_json)
+        if request.is_fleet:
+            raise FleetReplanUnsupported(
+                f"plan {plan_id!r} is a fleet plan: post a new plan for what is left"
+            )
         old_route = json.loads(old.route_json)
         flown, trip_in_progress = _flown_prefix(old_route, set(body.completed_stop_ids), request)
         done = set(body.completed_stop_ids)

@@ -65,3 +65,20 @@ def test_a_fleet_delivery_inside_an_active_restriction_is_refused(
     response = client.post("/v1/plans", json=_fleet(city, inside))
     assert_problem(response, 422, "in_restricted_airspace")
     assert response.json()["errors"][0]["id"] == "tfr"
+
+
+def test_a_fleet_plan_is_not_replanned_but_refused_with_a_code(
+    client: TestClient, city: dict[str, Any]
+) -> None:
+    east = {"id": "east", "location": lonlat(180, -50), "payload_kg": 1.0}
+    plan = client.post("/v1/plans", json=_fleet(city, east)).json()
+    leg = next(f for f in plan["route"]["features"] if f["properties"]["kind"] == "leg")
+    response = client.post(
+        f"/v1/plans/{plan['id']}/replan",
+        json={
+            "position": leg["geometry"]["coordinates"][-1][:2],
+            "time": "2030-06-01T13:02:00Z",
+            "completed_stop_ids": ["east"],
+        },
+    )
+    assert_problem(response, 422, "fleet_replan_unsupported")
