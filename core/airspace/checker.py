@@ -47,7 +47,6 @@ from typing import Protocol
 
 import numpy as np
 
-from core.airspace.ellipse import Ellipse
 from core.airspace.obstacles import EnvelopeLayer, SegmentConflict
 from core.model import FloatArray
 
@@ -55,6 +54,9 @@ Point2 = tuple[float, float]
 Point3 = tuple[float, float, float]
 
 OVER_TOP_M = 1.0
+SCALAR_SEGMENTS = 16
+"""Up to this many segments, `segments_clear` asks `segment_clear` of each (the grid's broad
+phase is cheaper than a tree query for a few)."""
 """How much higher than the hard margin a segment or waypoint passes over an envelope's top."""
 
 
@@ -242,6 +244,48 @@ class AirspaceChecker:
             and self.keep_out_clear((p0, p1))
         )
 
+    def segments_clear(self, ends: FloatArray) -> np.ndarray:
+        """`segment_clear` for many segments at once ((N, 6) array: x0, y0, z0, x1, y1, z1 per
+        row), by the same rule: the envelopes in one vectorised broad and narrow phase, the
+        exempt zones and the keep-outs one segment at a time where they can matter. What a
+        visibility graph checks its edges with."""
+        ends = np.asarray(ends, dtype=float).reshape(-1, 6)
+        if len(ends) <= SCALAR_SEGMENTS:
+            return np.array([self.segment_clear(*_pair(row)) for row in ends], dtype=bool)
+        margins, layer = self.margins, self.layer
+        clear = (ends[:, 2] <= self.ceiling_m) & (ends[:, 5] <= self.ceiling_m)
+        seg, env = layer.segment_pairs(ends, margins.grow_m, margins.top_m)
+        exempt = np.isin(env, np.fromiter(self.exempt, dtype=np.int64, count=len(self.exempt)))
+        near_exempt = np.unique(seg[exempt])
+        seg, env = seg[~exempt], env[~exempt]
+        lo, hi = layer.pair_intervals(seg, env, ends, margins.grow_m, margins.top_m)
+        hit = lo < hi
+        inner = hit & (lo > 1e-9) & (hi < 1.0 - 1e-9)
+        clear[seg[inner]] = False
+        # A segment that starts or ends in an envelope's margin: the hard margin holds there.
+        at_end = hit & ~inner
+        lo, hi = layer.pair_intervals(seg[at_end], env[at_end], ends, margins.hard_m, margins.top_m)
+        clear[seg[at_end][lo < hi]] = False
+        for i in near_exempt.tolist():
+            if clear[i] and self.exempt_conflict(_pair(ends[i])) is not None:
+                clear[i] = False
+        if self.keep_out:
+            for i in np.flatnonzero(clear).tolist():
+                clear[i] = self.keep_out_clear(_pair(ends[i]))
+        return clear
+
+    def points_clear(self, points: FloatArray) -> np.ndarray:
+        """`point_clear` for many points at once ((N, 3) array), by the same rule."""
+        points = np.asarray(points, dtype=float).reshape(-1, 3)
+        margins = self.margins
+        inside = self.layer.points_inside(points, margins.hard_m, margins.top_m)
+        clear: np.ndarray = (points[:, 2] <= self.ceiling_m) & ~inside
+        if self.keep_out:
+            for i in np.flatnonzero(clear).tolist():
+                p = (float(points[i, 0]), float(points[i, 1]), float(points[i, 2]))
+                clear[i] = all(k.point_clear(p) for k in self.keep_out)
+        return clear
+
     def entered(self, points: Sequence[Sequence[float]]) -> set[int]:
         """Every non-exempt envelope (grown by `grow_m`) the polyline enters at all, with no
         relaxation at the ends: what the paper's rules 1-4 count."""
@@ -294,27 +338,36 @@ class AirspaceChecker:
         return min(hits)[1] if hits else None
 
     # -- what stands in the way, for graphs round it -----------------------------------------
-    def ellipses_near(
-        self, start: Point2, goal: Point2, reach_m: float, altitude_m: float, extra_m: float
-    ) -> list[Ellipse]:
-        """The ellipses, grown by `grow_m` and then `extra_m`, of the non-exempt envelopes
-        standing at `altitude_m` (top raised by `top_m`) whose centre is within `reach_m` plus
-        their semi-major axis of the segment start-goal: what a level path there must go
-        round."""
+    def envelopes_near(
+        self, start: Point2, goal: Point2, reach_m: float, altitude_m: float
+    ) -> np.ndarray:
+        """The non-exempt envelopes standing at `altitude_m` (top raised by `top_m`) whose
+        centre is within `reach_m` plus their semi-major axis of the segment start-goal: what
+        a level path there must go round. Asked of the layer's tree, so it costs in proportion
+        to the envelopes near the leg, not to the city."""
         layer = self.layer
+        found = layer.near_box(start, goal, reach_m)
         sx, sy = start
         dx, dy = goal[0] - sx, goal[1] - sy
         length2 = max(dx * dx + dy * dy, 1e-12)
-        t = np.clip(((layer.cx - sx) * dx + (layer.cy - sy) * dy) / length2, 0.0, 1.0)
-        off = np.hypot(layer.cx - (sx + t * dx), layer.cy - (sy + t * dy))
-        near = (off < reach_m + layer.a) & (layer.top + self.margins.top_m > altitude_m)
-        return [
-            layer.ellipse(e, self.margins.grow_m, extra_m)
-            for e in np.flatnonzero(near).tolist()
-            if e not in self.exempt
-        ]
+        cx, cy = layer.cx[found], layer.cy[found]
+        t = np.clip(((cx - sx) * dx + (cy - sy) * dy) / length2, 0.0, 1.0)
+        off = np.hypot(cx - (sx + t * dx), cy - (sy + t * dy))
+        near = (off < reach_m + layer.a[found]) & (
+            layer.top[found] + self.margins.top_m > altitude_m
+        )
+        chosen = found[near]
+        if self.exempt:
+            chosen = chosen[~np.isin(chosen, list(self.exempt))]
+        return np.sort(chosen)
 
     def keep_out_corners(self, altitude_m: float, extra_m: float) -> list[Point2]:
         """Nodes round every keep-out at `altitude_m`, `grow_m` plus `extra_m` outside it."""
         margin = self.margins.grow_m + extra_m
         return [c for k in self.keep_out for c in k.corners(altitude_m, margin)]
+
+
+def _pair(row: FloatArray) -> tuple[Point3, Point3]:
+    """The two ends of a segment given as a row x0, y0, z0, x1, y1, z1."""
+    x0, y0, z0, x1, y1, z1 = (float(v) for v in row)
+    return (x0, y0, z0), (x1, y1, z1)

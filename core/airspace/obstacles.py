@@ -191,6 +191,7 @@ class EnvelopeLayer:
         ]
         self._tree = shapely.STRtree(boxes)
         self._grids: dict[float, _Grid] = {}
+        self._trees: dict[float, tuple[shapely.STRtree, np.ndarray]] = {}
         self._grid_lock = threading.Lock()
         self._exact: dict[tuple[int, float], Polygon | MultiPolygon] = {}
         self._exact_lock = threading.Lock()
@@ -222,6 +223,24 @@ class EnvelopeLayer:
                 self._grids[band] = grid
             return grid
 
+    def _tree_above(self, min_top_m: float) -> tuple[shapely.STRtree, np.ndarray]:
+        """A tree of the boxes of the envelopes whose top exceeds `min_top_m` (rounded down to
+        a band), and their indices: the broad phase of batched queries at an altitude."""
+        band = max(0.0, math.floor(min_top_m / GRID_BAND_M) * GRID_BAND_M)
+        with self._grid_lock:
+            found = self._trees.get(band)
+            if found is None:
+                members = np.flatnonzero(self.top > band)
+                boxes = shapely.box(
+                    self.cx[members] - self.a[members],
+                    self.cy[members] - self.a[members],
+                    self.cx[members] + self.a[members],
+                    self.cy[members] + self.a[members],
+                )
+                found = (shapely.STRtree(boxes), members)
+                self._trees[band] = found
+            return found
+
     def near_segment(
         self, p0: Sequence[float], p1: Sequence[float], grow_m: float, min_top_m: float = 0.0
     ) -> np.ndarray:
@@ -238,6 +257,21 @@ class EnvelopeLayer:
             geometry = shapely.LineString([(p0[0], p0[1]), (p1[0], p1[1])])
         found = self._tree.query(geometry, predicate="dwithin", distance=grow_m + 1e-6)
         return np.asarray(found, dtype=np.int64)
+
+    def near_box(self, p0: Sequence[float], p1: Sequence[float], reach_m: float) -> np.ndarray:
+        """Indices of envelopes whose box meets the segment's box grown by `reach_m` (every
+        one within `reach_m` of the segment, and more): a corridor round a leg, from the
+        tree."""
+        if len(self.envelopes) == 0:
+            return np.zeros(0, dtype=np.int64)
+        reach = reach_m + 1e-6
+        box = shapely.box(
+            min(p0[0], p1[0]) - reach,
+            min(p0[1], p1[1]) - reach,
+            max(p0[0], p1[0]) + reach,
+            max(p0[1], p1[1]) + reach,
+        )
+        return np.asarray(self._tree.query(box), dtype=np.int64)
 
     # -- narrow phase ------------------------------------------------------------------------
     def _local(
@@ -326,36 +360,96 @@ class EnvelopeLayer:
         grow_top_m: float,
     ) -> list[SegmentConflict]:
         """`segment_conflicts` for many candidates at once (long segments), in numpy."""
-        x = np.array([p0[0], p1[0]], dtype=float)
-        y = np.array([p0[1], p1[1]], dtype=float)
-        u, v = self._local(idx, x, y, grow_m)
-        du, dv = u[:, 1] - u[:, 0], v[:, 1] - v[:, 0]
+        ends = np.array([[p0[0], p0[1], p0[2], p1[0], p1[1], p1[2]]], dtype=float)
+        lo, hi = self.pair_intervals(
+            np.zeros(len(idx), dtype=np.int64), idx, ends, grow_m, grow_top_m
+        )
+        hit = np.flatnonzero(lo < hi)
+        order = hit[np.argsort(lo[hit], kind="stable")]
+        return [SegmentConflict(int(idx[k]), float(lo[k]), float(hi[k])) for k in order]
+
+    def segment_pairs(
+        self, ends: FloatArray, grow_m: float, grow_top_m: float
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The broad phase of many segments at once: (segment, envelope) index pairs whose
+        envelope's box meets the segment's box grown by `grow_m` (every envelope the segment
+        comes within `grow_m` of, and a few more: the narrow phase sorts them out), among the
+        envelopes whose top raised by `grow_top_m` exceeds the lowest end (and maybe a few
+        lower). `ends` is (N, 6): x0, y0, z0, x1, y1, z1 per row."""
+        if len(self.envelopes) == 0 or len(ends) == 0:
+            return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+        reach = grow_m + 1e-6
+        boxes = shapely.box(
+            np.minimum(ends[:, 0], ends[:, 3]) - reach,
+            np.minimum(ends[:, 1], ends[:, 4]) - reach,
+            np.maximum(ends[:, 0], ends[:, 3]) + reach,
+            np.maximum(ends[:, 1], ends[:, 4]) + reach,
+        )
+        tree, members = self._tree_above(float(np.min(ends[:, [2, 5]])) - grow_top_m)
+        seg, found = tree.query(boxes)
+        env = members[found]
+        return np.asarray(seg, dtype=np.int64), np.asarray(env, dtype=np.int64)
+
+    def pair_intervals(
+        self, seg: np.ndarray, env: np.ndarray, ends: FloatArray, grow_m: float, grow_top_m: float
+    ) -> tuple[FloatArray, FloatArray]:
+        """The narrow phase of many (segment, envelope) pairs at once: for each, the part
+        [lo, hi] of the segment (0-1) inside the envelope grown by `grow_m` and below its top
+        raised by `grow_top_m` (lo >= hi: it does not enter). The arithmetic of the scalar
+        `segment_conflicts`, so both agree."""
+        x0, y0, z0 = ends[seg, 0], ends[seg, 1], ends[seg, 2]
+        x1, y1, z1 = ends[seg, 3], ends[seg, 4], ends[seg, 5]
+        ga, gb = self.a[env] + grow_m, self.b[env] + grow_m
+        c, s_ = self.cos[env], self.sin[env]
+        ou, ov = unit_frame(x0 - self.cx[env], y0 - self.cy[env], c, s_, ga, gb)
+        eu, ev = unit_frame(x1 - self.cx[env], y1 - self.cy[env], c, s_, ga, gb)
+        du, dv = eu - ou, ev - ov
         qa = du * du + dv * dv
-        qb = 2.0 * (u[:, 0] * du + v[:, 0] * dv)
-        qc = u[:, 0] ** 2 + v[:, 0] ** 2 - 1.0
+        qb = 2.0 * (ou * du + ov * dv)
+        qc = ou * ou + ov * ov - 1.0
         with np.errstate(divide="ignore", invalid="ignore"):
             disc = qb * qb - 4.0 * qa * qc
             root = np.sqrt(np.maximum(disc, 0.0))
-            moving = qa > 1e-18
+            moving = qa >= 1e-18
             t_in = np.where(moving, (-qb - root) / (2.0 * qa), np.where(qc < 0, -np.inf, np.inf))
             t_out = np.where(moving, (-qb + root) / (2.0 * qa), np.where(qc < 0, np.inf, -np.inf))
             t_in = np.where(moving & (disc <= 0), np.inf, t_in)
             t_out = np.where(moving & (disc <= 0), -np.inf, t_out)
-            z0, z1 = float(p0[2]), float(p1[2])
-            top = self.top[idx] + grow_top_m
+            top = self.top[env] + grow_top_m
             dz = z1 - z0
-            if abs(dz) > 1e-12:
-                tz = (top - z0) / dz
-                below_lo = np.full_like(tz, -np.inf) if dz > 0 else tz
-                below_hi = tz if dz > 0 else np.full_like(tz, np.inf)
-            else:
-                below_lo = np.where(z0 < top, -np.inf, np.inf)
-                below_hi = np.where(z0 < top, np.inf, -np.inf)
+            sloped = np.abs(dz) > 1e-12
+            tz = (top - z0) / np.where(sloped, dz, 1.0)
+            level_below = np.where(z0 < top, -np.inf, np.inf)
+            below_lo = np.where(sloped, np.where(dz > 0, -np.inf, tz), level_below)
+            below_hi = np.where(sloped, np.where(dz > 0, tz, np.inf), -level_below)
         lo = np.maximum(np.maximum(t_in, below_lo), 0.0)
         hi = np.minimum(np.minimum(t_out, below_hi), 1.0)
-        hit = np.flatnonzero(lo < hi)
-        order = hit[np.argsort(lo[hit], kind="stable")]
-        return [SegmentConflict(int(idx[k]), float(lo[k]), float(hi[k])) for k in order]
+        return lo, hi
+
+    def points_inside(self, points: FloatArray, grow_m: float, grow_top_m: float) -> np.ndarray:
+        """For each 3D point ((N, 3) array), whether an envelope (grown) contains it: the
+        vectorised `containing`."""
+        inside = np.zeros(len(points), dtype=bool)
+        if len(self.envelopes) == 0 or len(points) == 0:
+            return inside
+        reach = grow_m + 1e-6
+        probes = shapely.box(
+            points[:, 0] - reach, points[:, 1] - reach, points[:, 0] + reach, points[:, 1] + reach
+        )
+        tree, members = self._tree_above(float(np.min(points[:, 2])) - grow_top_m)
+        pt, found = tree.query(probes)
+        env = members[found]
+        u, v = unit_frame(
+            points[pt, 0] - self.cx[env],
+            points[pt, 1] - self.cy[env],
+            self.cos[env],
+            self.sin[env],
+            self.a[env] + grow_m,
+            self.b[env] + grow_m,
+        )
+        held = (u * u + v * v < 1.0) & (points[pt, 2] < self.top[env] + grow_top_m)
+        inside[pt[held]] = True
+        return inside
 
     def first_point_conflict(
         self, samples: FloatArray, grow_m: float, grow_top_m: float, skip: Iterable[int] = ()

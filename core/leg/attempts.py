@@ -32,7 +32,7 @@ from core.leg.search import (
     SearchResult,
     SearchSettings,
 )
-from core.leg.visibility import level_detour
+from core.leg.visibility import Detour, level_detour
 from core.model import (
     Configuration,
     Decision,
@@ -73,6 +73,12 @@ HELIX_HEADINGS = (0.0, math.pi / 2, math.pi, -math.pi / 2)
 touches a building beside the end, the others are tried."""
 SEARCH_EXPANSIONS = 1500
 """Expansions of one waypoint search, unless its attempt says fewer."""
+INCUMBENT_AFTER = 150
+"""Expansions after which a waypoint search that has not finished gets the visibility-graph
+detour as its incumbent (most legs finish well before; the slow ones in dense cities are
+the ones that need the detour, or that it bounds)."""
+INCUMBENT_EXTRA = 150
+"""Expansions a search with an incumbent may still make to beat it."""
 
 
 @dataclass(frozen=True)
@@ -171,10 +177,26 @@ class Attempt:
 
     def _search(self, leg: LegRequest, checker: AirspaceChecker) -> SearchResult | SearchFailure:
         """The waypoint search from where this take-off starts it, and the visibility-graph
-        fallback where the search boxes itself in and the vehicle can climb over its start."""
+        detour where the vehicle can climb over its start: where the search takes long, the
+        detour becomes its incumbent (the search goes on only while it can still beat it),
+        and where the search boxes itself in, the detour is the answer."""
         s, g = leg.start, leg.goal
         cruise = leg.params.cruise_altitude_m
         start = s if self.take_off is TakeOff.CLIMB else (s[0], s[1], max(s[2], cruise))
+        detours: list[Detour | None] = []
+
+        def detour() -> Detour | None:
+            if not detours:
+                detours.append(
+                    level_detour(checker, start, g, leg.vehicle, leg.payload_kg, leg.deadline)
+                )
+            return detours[0]
+
+        def incumbent() -> float:
+            found = detour()
+            return math.inf if found is None else found.energy_wh
+
+        with_detour = self.over_start and self.column_goal
         settings = SearchSettings(
             vehicle=leg.vehicle,
             payload_kg=leg.payload_kg,
@@ -183,6 +205,9 @@ class Attempt:
             strategy=self.order or leg.strategy,
             deadline=leg.deadline,
             max_expansions=self.expansions,
+            incumbent=incumbent if with_detour else None,
+            incumbent_after=INCUMBENT_AFTER,
+            incumbent_extra=INCUMBENT_EXTRA,
         )
         goal = SearchGoal(g[0], g[1], g[2], column=self.column_goal)
         found = LegSearch(
@@ -193,14 +218,9 @@ class Attempt:
             settings,
             climb_over_start=self.over_start,
         ).run()
-        if (
-            isinstance(found, SearchFailure)
-            and found.reason is FailureReason.BLOCKED
-            and self.over_start
-            and self.column_goal
-        ):
-            detour = level_detour(checker, start, g, leg.vehicle, leg.payload_kg, leg.deadline)
-            return detour or found
+        if isinstance(found, SearchFailure) and found.reason is FailureReason.BLOCKED:
+            way = detour() if with_detour else None
+            return way.result if way is not None else found
         return found
 
     def _waypoints(self, leg: LegRequest, found: Sequence[Point3]) -> tuple[list[Point3], float]:

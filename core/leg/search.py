@@ -25,10 +25,11 @@ import heapq
 import itertools
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
 import shapely
 import shapely.geometry.polygon
 
@@ -71,6 +72,14 @@ class SearchSettings:
     strategy: Strategy
     deadline: float
     max_expansions: int = 4000
+    incumbent: Callable[[], float] | None = None
+    """Asked once, after `incumbent_after` expansions of a best-first search, for the energy
+    (from the search's start, the landing included) of a path found another way (the
+    visibility graph): from then on the search stops where nothing left can beat it, or
+    after `incumbent_extra` more expansions (in a dense city a best-first search can go on
+    for long below the bound, only to end a little cheaper, or not at all)."""
+    incumbent_after: int = 0
+    incumbent_extra: int = 0
 
 
 @dataclass(frozen=True)
@@ -331,7 +340,7 @@ class LegSearch:
         grow = self.margins.grow_m + TANGENT_CLEARANCE_M
         for _ in range(MAX_CLUSTER_ROUNDS):
             vertices = [v for e in sorted(cluster) for v in ellipse_polygon(self._ellipse(e, grow))]
-            hull = shapely.MultiPoint(vertices).convex_hull
+            hull = shapely.convex_hull(shapely.multipoints(np.asarray(vertices)))
             if not isinstance(hull, shapely.Polygon):
                 return None
             ring = list(shapely.geometry.polygon.orient(hull, 1.0).exterior.coords)[:-1]
@@ -553,6 +562,7 @@ class LegSearch:
 
         push(root)
         expansions = 0
+        bound, limit = math.inf, self.s.max_expansions
         while frontier or stack:
             if time.monotonic() > self.s.deadline:
                 return SearchFailure(
@@ -568,8 +578,12 @@ class LegSearch:
                 continue
             closed.add(key)
             expansions += 1
-            if expansions > self.s.max_expansions:
-                break
+            if best_first and expansions == self.s.incumbent_after and self.s.incumbent:
+                bound = self.s.incumbent()
+                if math.isfinite(bound):
+                    limit = min(limit, expansions + self.s.incumbent_extra)
+            if state.f >= bound or expansions > limit:
+                break  # best first: nothing left beats the incumbent (soon enough)
             children = self._expand(state)
             for child in children if best_first else reversed(children):
                 if self._key(child) not in closed:

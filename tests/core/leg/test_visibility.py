@@ -15,10 +15,22 @@ from scipy.sparse.csgraph import dijkstra
 from shapely.geometry import Point
 
 from core import AirspaceChecker, Building, Margins, ObstacleIndex
-from core.leg.visibility import _nodes, shortest_level_path
+from core.leg.visibility import _corridor, shortest_level_path
 from tests.support.scenes import Scene, scene, scenes
 
 HARD, GROW, TOP = 0.75, 3.75, 1.75
+
+
+def _nodes(
+    checker: AirspaceChecker,
+    start: tuple[float, float],
+    goal: tuple[float, float],
+    altitude_m: float,
+    clearance_m: float,
+) -> list[tuple[float, float]]:
+    """The nodes of the leg's graph (start, goal, corners)."""
+    xy = _corridor(checker, start, goal, altitude_m, clearance_m).xy
+    return [(float(x), float(y)) for x, y in xy]
 
 
 def _tower(x: float, y: float, name: str) -> Building:
@@ -84,16 +96,13 @@ def test_the_lazy_search_is_sound_against_the_complete_graph(
     assert best <= _path_length(path) + 1e-6
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="known gap: a node whose parent edge is blocked tries only REPARENT_TRIES closed "
-    "predecessors, so the search can give up on a node (here: claim the start enclosed) or "
-    "close it on a longer way; with unlimited tries it matches brute force on 586 scenes",
-)
 @pytest.mark.parametrize(("seed", "count"), [(74, 4), (55, 5)], ids=["enclosed", "longer"])
 def test_the_lazy_search_finds_the_shortest_path_of_the_complete_graph(
     seed: int, count: int
 ) -> None:
+    """The scenes where the former lazy A* (a blocked node tried only a few predecessors) gave
+    up on an open start, or closed a node on a longer way: Dijkstra with lazily checked edges
+    finds the brute-force optimum."""
     scene_ = scene(seed, count, tall_share=0.8)
     assert scene_ is not None
     checker = _leg_checker(scene_)
