@@ -13,9 +13,12 @@
    median leg time, the index build time (envelopes, their indexes and the verifier's prisms)
    and the resident memory the index added.
 
-`--baseline REF` first runs the same measurements, with the same seeds, on the core of git
-revision REF (a temporary worktree, in a subprocess), so that before and after come from one
-command on a noisy machine. Skips cleanly where ../shared/data is absent.
+Wall-clock times (what the budget counts) and CPU times (what a shared machine disturbs
+less) are both printed. `--baseline REF` runs the same measurements, with the same seeds, on
+the core of git revision REF (a temporary worktree) at the same time as on this tree's, in
+two processes, so that before and after come from one command and the same noise; it also
+prints the mean energy ratio of the legs both flew. Skips cleanly where ../shared/data is
+absent.
 """
 
 from __future__ import annotations
@@ -103,17 +106,23 @@ def _fly(
     index: Any,
     vehicle: Any,
     params: Any,
-) -> tuple[list[float], list[Any]]:
+) -> tuple[dict[str, list[float]], list[Any]]:
+    """Each leg's wall-clock and CPU time (s) and energy (Wh, NaN where it failed), and the
+    failures."""
     from core.leg.planner import plan_leg
+    from core.model import LegResult
 
-    times, failures = [], []
+    runs: dict[str, list[float]] = {"times": [], "cpu": [], "energy": []}
+    failures = []
     for (sx, sy), (gx, gy) in legs:
-        began = time.perf_counter()
+        began, cpu = time.perf_counter(), time.process_time()
         leg = plan_leg((sx, sy, 0.0), (gx, gy, 0.0), index, vehicle, params)
-        times.append(time.perf_counter() - began)
-        if not hasattr(leg, "samples"):
+        runs["times"].append(time.perf_counter() - began)
+        runs["cpu"].append(time.process_time() - cpu)
+        runs["energy"].append(leg.energy_wh if isinstance(leg, LegResult) else math.nan)
+        if not isinstance(leg, LegResult):
             failures.append(((sx, sy), (gx, gy), leg))
-    return times, failures
+    return runs, failures
 
 
 def _city(args: argparse.Namespace) -> dict[str, Any]:
@@ -152,10 +161,10 @@ def _city(args: argparse.Namespace) -> dict[str, Any]:
         ("vtol", Vehicle(vertical_takeoff=True)),
         ("fixed-wing", Vehicle(vertical_takeoff=False)),
     ):
-        times, failures = _fly(legs, index, vehicle, params)
+        runs, failures = _fly(legs, index, vehicle, params)
         fixable = _fly([(s, g) for s, g, _ in failures], index, vehicle, retry)[1]
         out["kinds"][kind] = {
-            "times": times,
+            **runs,
             "reasons": dict(Counter(str(f.reason) for _, _, f in failures)),
             "fixable": len(failures) - len(fixable),
         }
@@ -192,13 +201,8 @@ def _tiles(args: argparse.Namespace) -> dict[str, Any]:
         _ = index.prisms
         built = time.perf_counter() - began
         rss = _rss_mb() - before
-        times, failures = _fly(legs, index, vehicle, params)
-        out[str(size)] = {
-            "index_s": built,
-            "rss_mb": rss,
-            "times": times,
-            "failures": len(failures),
-        }
+        runs, failures = _fly(legs, index, vehicle, params)
+        out[str(size)] = {"index_s": built, "rss_mb": rss, **runs, "failures": len(failures)}
         del index
         gc.collect()
     return out
@@ -211,8 +215,10 @@ def _measure(args: argparse.Namespace) -> dict[str, Any]:
     return result
 
 
-def _baseline(args: argparse.Namespace) -> dict[str, Any]:
-    """The same measurements on the core of `args.baseline`, from a temporary worktree."""
+def _both(args: argparse.Namespace) -> tuple[dict[str, Any], dict[str, Any]]:
+    """The measurements on the core of `args.baseline` (from a temporary worktree) and on
+    this tree's, run at the same time in two processes, so that a noisy machine slows both
+    alike."""
     with tempfile.TemporaryDirectory(prefix="city-legs-") as scratch:
         tree = Path(scratch) / "baseline"
         subprocess.run(
@@ -222,15 +228,24 @@ def _baseline(args: argparse.Namespace) -> dict[str, Any]:
         )
         try:
             command = [sys.executable, str(Path(__file__).resolve()), "--worker", *_forward(args)]
-            env = {**os.environ, "PYTHONPATH": str(tree)}
-            done = subprocess.run(command, check=True, capture_output=True, text=True, env=env)
+            workers = [
+                subprocess.Popen(
+                    command,
+                    stdout=subprocess.PIPE,
+                    text=True,
+                    env={**os.environ, "PYTHONPATH": str(root)},
+                )
+                for root in (tree, REPO)
+            ]
+            outputs = [worker.communicate()[0] for worker in workers]
         finally:
             subprocess.run(
                 ["git", "-C", str(REPO), "worktree", "remove", "--force", str(tree)],
                 check=True,
                 capture_output=True,
             )
-    return dict(json.loads(done.stdout.splitlines()[-1]))
+    before, after = (dict(json.loads(out.splitlines()[-1])) for out in outputs)
+    return before, after
 
 
 def _forward(args: argparse.Namespace) -> list[str]:
@@ -246,34 +261,58 @@ def _forward(args: argparse.Namespace) -> list[str]:
     return forwarded + (["--skip-tiles"] if args.skip_tiles else [])
 
 
-def _report(label: str, result: dict[str, Any]) -> None:
+def _times(runs: dict[str, Any]) -> str:
+    t, cpu = runs["times"], runs["cpu"]
+    return (
+        f"{statistics.median(t) * 1e3:6.1f}ms {_percentile(t, 0.9) * 1e3:6.0f}ms "
+        f"{_percentile(t, 0.99) * 1e3:6.0f}ms {max(t) * 1e3:6.0f}ms  "
+        f"{statistics.median(cpu) * 1e3:6.1f}ms {_percentile(cpu, 0.99) * 1e3:6.0f}ms "
+        f"{max(cpu) * 1e3:6.0f}ms"
+    )
+
+
+def _report(label: str, result: dict[str, Any], baseline: dict[str, Any] | None = None) -> None:
     city = result["city"]
     print(
         f"\n== {label}: Chiyoda-Chuo-Minato, {city['buildings']} buildings "
         f"(index {city['index_s']:.1f} s)"
     )
-    print(f"{'vehicle':11} {'legs':>5} {'median':>8} {'p90':>8} {'p99':>8} {'max':>8}  failures")
+    print(
+        f"{'vehicle':11} {'legs':>5} {'median':>8} {'p90':>8} {'p99':>8} {'max':>8}  "
+        f"{'cpu med':>8} {'cpu p99':>8} {'cpu max':>8}  failures"
+    )
     for kind, runs in city["kinds"].items():
-        t = runs["times"]
         reasons = ", ".join(f"{k} x{v}" for k, v in sorted(runs["reasons"].items())) or "none"
+        energy = ""
+        if baseline is not None:
+            ratios = [
+                new / old
+                for new, old in zip(
+                    runs["energy"], baseline["city"]["kinds"][kind]["energy"], strict=True
+                )
+                if math.isfinite(new) and math.isfinite(old)
+            ]
+            if ratios:
+                energy = f"; energy vs baseline mean x{statistics.fmean(ratios):.4f}"
         print(
-            f"{kind:11} {len(t):5d} {statistics.median(t) * 1e3:6.1f}ms "
-            f"{_percentile(t, 0.9) * 1e3:6.0f}ms {_percentile(t, 0.99) * 1e3:6.0f}ms "
-            f"{max(t) * 1e3:6.0f}ms  {reasons} ({runs['fixable']} fixable by a longer budget)"
+            f"{kind:11} {len(runs['times']):5d} {_times(runs)}  {reasons} "
+            f"({runs['fixable']} fixable by a longer budget){energy}"
         )
     tiles = result.get("tiles")
     if not tiles:
         return
-    print(f"{'tiled city':>11} {'legs':>5} {'median':>8} {'max':>8} {'index':>7} {'RSS':>8}")
+    print(
+        f"{'tiled city':>11} {'legs':>5} {'median':>8} {'p90':>8} {'p99':>8} {'max':>8}  "
+        f"{'cpu med':>8} {'cpu p99':>8} {'cpu max':>8} {'index':>7} {'RSS':>7}"
+    )
     first = None
     for size, runs in tiles.items():
-        t = runs["times"]
-        median = statistics.median(t)
+        median = statistics.median(runs["times"])
         first = first or median
         print(
-            f"{int(size):11,d} {len(t):5d} {median * 1e3:6.1f}ms {max(t) * 1e3:6.0f}ms "
-            f"{runs['index_s']:6.1f}s {runs['rss_mb']:6.0f}MB  x{median / first:.2f} of the "
-            f"smallest, {runs['failures']} failures"
+            f"{int(size):11,d} {len(runs['times']):5d} {_times(runs)} "
+            f"{runs['index_s']:6.1f}s {runs['rss_mb']:5.0f}MB  median x{median / first:.2f} "
+            f"of the smallest, {runs['failures']} failures"
         )
 
 
@@ -296,8 +335,11 @@ def main(argv: list[str] | None = None) -> int:
         print(json.dumps(_measure(args)))
         return 0
     if args.baseline:
-        _report(f"baseline {args.baseline}", _baseline(args))
-    _report("this tree", _measure(args))
+        before, after = _both(args)
+        _report(f"baseline {args.baseline}", before)
+        _report("this tree", after, before)
+    else:
+        _report("this tree", _measure(args))
     return 0
 
 
