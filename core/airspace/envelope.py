@@ -45,10 +45,11 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import NamedTuple, Protocol
 
 import numpy as np
 import shapely
+from shapely.geometry import MultiPolygon, Polygon
 
 from core.airspace.ellipse import unit_frame
 from core.model import Building, FloatArray
@@ -136,13 +137,25 @@ class Envelope:
         return np.asarray(self.quadratic_form(x, y) + rise * rise <= 1.0)
 
 
+class Footprinted(Protocol):
+    """What a fit reads of a building: a `Building`, or a part of one the caller has already
+    checked (re-validating the parts of a city's 100,000 footprints costs seconds)."""
+
+    @property
+    def footprint(self) -> Polygon | MultiPolygon: ...
+    @property
+    def height_m(self) -> float: ...
+    @property
+    def id(self) -> str: ...
+
+
 def fit_envelope(building: Building, safety_distance_m: float) -> Envelope:
     """The envelope of one building: `fit_envelopes` on a batch of one, so a building gets the
     same envelope whether it is fitted alone or with its city."""
     return fit_envelopes([building], safety_distance_m)[0]
 
 
-def fit_envelopes(buildings: Sequence[Building], safety_distance_m: float) -> list[Envelope]:
+def fit_envelopes(buildings: Sequence[Footprinted], safety_distance_m: float) -> list[Envelope]:
     """For each building, in order, a small ellipse enclosing its footprint grown by the safety
     distance (see the module docstring for the construction and why). Each building's envelope
     depends on that building alone, not on the others in the batch."""
@@ -165,7 +178,7 @@ class _Hulls(NamedTuple):
     origin: FloatArray  # N x 2
 
 
-def _fit_chunk(buildings: Sequence[Building], r: float) -> list[Envelope]:
+def _fit_chunk(buildings: Sequence[Footprinted], r: float) -> list[Envelope]:
     hulls = _hulls(buildings)
     center, axis, aspect = _inertia_frame(hulls, r)
     along, across = _semi_axes(hulls, center, axis, aspect, r)
@@ -208,7 +221,7 @@ def _fit_chunk(buildings: Sequence[Building], r: float) -> list[Envelope]:
     ]
 
 
-def _hulls(buildings: Sequence[Building]) -> _Hulls:
+def _hulls(buildings: Sequence[Footprinted]) -> _Hulls:
     """The batch's convex hulls as ragged arrays. Coordinates are taken relative to each hull's
     vertex mean: real cities have coordinates of 1e5 m, which would cost the fit most of its
     floating-point precision."""

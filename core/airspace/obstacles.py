@@ -21,6 +21,7 @@ import math
 import threading
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import shapely
@@ -56,6 +57,15 @@ class SegmentConflict:
     envelope: int
     entry_t: float
     exit_t: float
+
+
+class _Part(NamedTuple):
+    """A part of a building's footprint (valid: a polygon of a valid footprint, or a piece
+    cut from one), with the building's height and id, as the envelope fit reads it."""
+
+    footprint: Polygon
+    height_m: float
+    id: str
 
 
 def _split_footprint(footprint: Polygon, envelope: Envelope) -> list[Polygon]:
@@ -105,8 +115,7 @@ def _fit_city(
         if not pending:
             break
         pieces = [
-            Building(part, buildings[index].height_m, buildings[index].id)
-            for part, index in pending
+            _Part(part, buildings[index].height_m, buildings[index].id) for part, index in pending
         ]
         envelopes = fit_envelopes(pieces, r)
         hulls = shapely.convex_hull(np.array([part for part, _ in pending], dtype=object))
@@ -180,15 +189,7 @@ class EnvelopeLayer:
         self._sin_list = np.asarray(self.sin, dtype=float).tolist()
         self._top_list = self.top.tolist()
         # Broad phase: the ellipses' bounding circles' boxes, queried with a distance.
-        boxes = [
-            shapely.box(
-                e.center_x_m - e.semi_major_m,
-                e.center_y_m - e.semi_major_m,
-                e.center_x_m + e.semi_major_m,
-                e.center_y_m + e.semi_major_m,
-            )
-            for e in envelopes
-        ]
+        boxes = shapely.box(self.cx - self.a, self.cy - self.a, self.cx + self.a, self.cy + self.a)
         self._tree = shapely.STRtree(boxes)
         self._grids: dict[float, _Grid] = {}
         self._trees: dict[float, tuple[shapely.STRtree, np.ndarray]] = {}

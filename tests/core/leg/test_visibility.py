@@ -76,12 +76,10 @@ def _leg_checker(scene: Scene) -> AirspaceChecker:
 
 @settings(max_examples=30, deadline=None, derandomize=True)
 @given(scenes(min_buildings=4, max_buildings=16, tall_share=0.8), st.sampled_from([70.0, 100.0]))
-def test_the_lazy_search_is_sound_against_the_complete_graph(
-    scene: Scene, altitude_m: float
-) -> None:
+def test_the_lazy_search_equals_the_complete_graph(scene: Scene, altitude_m: float) -> None:
     """Against brute force (Dijkstra on the complete graph, every pair of nodes checked): a
-    path the lazy search returns runs from start to goal on clear edges, so the complete graph
-    has one too and it is no longer than that."""
+    path the lazy search returns runs from start to goal on clear edges and is as short as
+    the complete graph's shortest (string pulling cannot shorten a shortest path)."""
     checker = _leg_checker(scene)
     start, goal = scene.start[:2], scene.goal[:2]
     best = _brute_force_length(checker, _nodes(checker, start, goal, altitude_m, 0.5), altitude_m)
@@ -93,7 +91,7 @@ def test_the_lazy_search_is_sound_against_the_complete_graph(
         checker.segment_clear((*a, altitude_m), (*b, altitude_m))
         for a, b in itertools.pairwise(path)
     )
-    assert best <= _path_length(path) + 1e-6
+    assert math.isclose(_path_length(path), best, rel_tol=1e-9)
 
 
 @pytest.mark.parametrize(("seed", "count"), [(74, 4), (55, 5)], ids=["enclosed", "longer"])
