@@ -121,6 +121,29 @@ class SearchFailure:
     decisions: tuple[Decision, ...] = ()
 
 
+class _Allowance:
+    """How long one search may go on: `max_expansions` expansions, and once the incumbent is
+    known (best first only), only while the next state can still beat it, and for at most
+    `incumbent_extra` more expansions."""
+
+    def __init__(self, settings: SearchSettings, best_first: bool) -> None:
+        self.s = settings
+        self.best_first = best_first
+        self.expansions = 0
+        self.limit = settings.max_expansions
+        self.bound = math.inf
+
+    def spent(self, state: _State) -> bool:
+        """Count the expansion of `state`; whether the search should stop instead."""
+        self.expansions += 1
+        incumbent = self.s.incumbent
+        if self.best_first and incumbent and self.expansions == self.s.incumbent_after:
+            self.bound = incumbent()
+            if math.isfinite(self.bound):
+                self.limit = min(self.limit, self.expansions + self.s.incumbent_extra)
+        return self.expansions > self.limit or state.f >= self.bound
+
+
 class LegSearch:
     """One search for one leg; create, then call `run()` once. `checker` decides what is clear
     (and holds the margins, the exemptions near the ends and the ceiling)."""
@@ -561,8 +584,7 @@ class LegSearch:
                 stack.append(state)
 
         push(root)
-        expansions = 0
-        bound, limit = math.inf, self.s.max_expansions
+        allowance = _Allowance(self.s, best_first)
         while frontier or stack:
             if time.monotonic() > self.s.deadline:
                 return SearchFailure(
@@ -577,13 +599,8 @@ class LegSearch:
             if key in closed:
                 continue
             closed.add(key)
-            expansions += 1
-            if best_first and expansions == self.s.incumbent_after and self.s.incumbent:
-                bound = self.s.incumbent()
-                if math.isfinite(bound):
-                    limit = min(limit, expansions + self.s.incumbent_extra)
-            if state.f >= bound or expansions > limit:
-                break  # best first: nothing left beats the incumbent (soon enough)
+            if allowance.spent(state):
+                break
             children = self._expand(state)
             for child in children if best_first else reversed(children):
                 if self._key(child) not in closed:
