@@ -52,11 +52,12 @@ class LevelGraph:
         self, layer: EnvelopeLayer, margins: Margins, altitude_m: float, clearance_m: float
     ) -> None:
         self.altitude_m = altitude_m
-        self.checker = AirspaceChecker(layer, margins, math.inf)
+        self.margins = margins
         standing = np.flatnonzero(layer.top + margins.top_m > altitude_m)
         xy = _corners(layer, standing, margins.grow_m + clearance_m)
         owner = np.repeat(standing, POLYGON_SIDES)
-        clear = self.checker.points_clear(np.column_stack([xy, np.full(len(xy), altitude_m)]))
+        checker = AirspaceChecker(layer, margins, math.inf)
+        clear = checker.points_clear(np.column_stack([xy, np.full(len(xy), altitude_m)]))
         self.xy: FloatArray = xy[clear]
         self.envelope: np.ndarray = owner[clear]
         """The envelope each node is a corner of."""
@@ -69,9 +70,11 @@ class LevelGraph:
     def __len__(self) -> int:
         return len(self.xy)
 
-    def edges_among(self, nodes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The clear edges (u < v, as positions in `nodes`) between the given nodes."""
-        self._fill(nodes)
+    def edges_among(self, layer: EnvelopeLayer, nodes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The clear edges (u < v, as positions in `nodes`) between the given nodes (`layer`
+        is the one the graph was made for: the graph keeps no reference to it, so that the
+        cache, keyed by the layer, lets it go)."""
+        self._fill(layer, nodes)
         position = np.full(len(self.xy), -1, dtype=np.int64)
         position[nodes] = np.arange(len(nodes))
         rows, cols = [], []
@@ -86,7 +89,7 @@ class LevelGraph:
             return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
         return np.concatenate(rows), np.concatenate(cols)
 
-    def _fill(self, nodes: np.ndarray) -> None:
+    def _fill(self, layer: EnvelopeLayer, nodes: np.ndarray) -> None:
         """Check, in one batch, the edges of the given nodes not checked yet."""
         missing = [n for n in nodes.tolist() if self._edges[n] is None]
         if not missing or self._tree is None:
@@ -106,7 +109,7 @@ class LevelGraph:
         rows, cols = rows[keep], cols[keep]
         z = np.full((len(rows), 1), self.altitude_m)
         ends = np.hstack([self.xy[rows], z, self.xy[cols], z])
-        clear = self.checker.segments_clear(ends)
+        clear = AirspaceChecker(layer, self.margins, math.inf).segments_clear(ends)
         rows, cols = rows[clear], cols[clear]
         order = np.argsort(rows, kind="stable")
         rows, cols = rows[order], cols[order]

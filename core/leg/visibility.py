@@ -230,7 +230,7 @@ def _sparse(
     xy, shared = nodes.xy, nodes.shared
     own = np.flatnonzero(shared < 0)
     corners = np.flatnonzero(shared >= 0)
-    rows, cols = nodes.graph.edges_among(shared[corners])
+    rows, cols = nodes.graph.edges_among(checker.layer, shared[corners])
     rows, cols = corners[rows], corners[cols]
     # This leg's own nodes: to every node within MAX_EDGE_M, and to each other.
     tree = cKDTree(xy)

@@ -4,9 +4,11 @@ the dense graph's paths are clear from start to goal."""
 
 from __future__ import annotations
 
+import gc
 import heapq
 import itertools
 import math
+import weakref
 from unittest import mock
 
 import numpy as np
@@ -14,10 +16,11 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from core import AirspaceChecker, Margins
+from core.airspace.obstacles import EnvelopeLayer
 from core.leg import visibility
 from core.leg.level_graph import LevelGraph, level_graph
 from core.leg.visibility import _route, shortest_level_path
-from tests.support.scenes import Scene, scenes
+from tests.support.scenes import Scene, scene, scenes
 
 MARGINS = Margins(3.75, 0.75, 1.75)
 
@@ -79,10 +82,10 @@ def test_cached_edges_equal_uncached_ones_and_are_clear(
     everyone = np.arange(len(at_once))
     rng = np.random.default_rng(seed)
     for chunk in np.array_split(rng.permutation(everyone), 4):
-        piecemeal.edges_among(np.sort(chunk))
+        piecemeal.edges_among(layer, np.sort(chunk))
     assert np.array_equal(piecemeal.xy, at_once.xy)
-    first = piecemeal.edges_among(everyone)
-    second = at_once.edges_among(everyone)
+    first = piecemeal.edges_among(layer, everyone)
+    second = at_once.edges_among(layer, everyone)
     assert set(zip(*map(np.ndarray.tolist, first), strict=True)) == set(
         zip(*map(np.ndarray.tolist, second), strict=True)
     )
@@ -92,14 +95,17 @@ def test_cached_edges_equal_uncached_ones_and_are_clear(
         assert checker.segment_clear((*at_once.xy[u], z), (*at_once.xy[v], z))
 
 
-def test_a_graph_is_made_once_per_layer_margins_and_altitude() -> None:
-    from tests.support.scenes import scene
-
+def test_a_graph_is_made_once_per_layer_margins_and_altitude_and_goes_with_its_layer() -> None:
     found = scene(3, 8)
     assert found is not None
-    layer = found.index.layer(5.0)
-    assert level_graph(layer, MARGINS, 70.0, 0.5) is level_graph(layer, MARGINS, 70.0, 0.5)
-    assert level_graph(layer, MARGINS, 80.0, 0.5) is not level_graph(layer, MARGINS, 70.0, 0.5)
+    layer = EnvelopeLayer(found.buildings, 5.0)
+    graph = level_graph(layer, MARGINS, 70.0, 0.5)
+    assert level_graph(layer, MARGINS, 70.0, 0.5) is graph
+    assert level_graph(layer, MARGINS, 80.0, 0.5) is not graph
+    gone = weakref.ref(layer)
+    del layer
+    gc.collect()
+    assert gone() is None  # the cache keeps no layer alive
 
 
 @settings(max_examples=25, deadline=None, derandomize=True)
