@@ -168,9 +168,9 @@ def main() -> None:
         calls.append((time.monotonic() - began, isinstance(leg, LegResult)))
         return leg
 
-    t1 = time.monotonic()
+    t1, cpu = time.monotonic(), time.process_time()
     plan = plan_deliveries(job, index, vehicle, params, options, leg_planner=timed_leg)
-    t_plan = time.monotonic() - t1
+    t_plan, cpu_plan = time.monotonic() - t1, time.process_time() - cpu
     payloads = {c.id: c.payload_kg for c in job.customers}
     worst = 0.0
     for trip in plan.trips:
@@ -186,7 +186,7 @@ def main() -> None:
     legs = sum(len(t.legs) for t in plan.trips)
     print(f"buildings {len(buildings)}, index {t_index:.1f} s (once per city)")
     print(
-        f"plan {t_plan:.2f} s: {len(plan.trips)} trips, {legs} legs, "
+        f"plan {t_plan:.2f} s ({cpu_plan:.2f} s CPU): {len(plan.trips)} trips, {legs} legs, "
         f"{plan.charging_stops} charging stops, {len(plan.unserved)} unserved "
         f"{sorted({u.reason for u in plan.unserved})}"
     )

@@ -77,17 +77,13 @@ class LevelGraph:
         self._fill(layer, nodes)
         position = np.full(len(self.xy), -1, dtype=np.int64)
         position[nodes] = np.arange(len(nodes))
-        rows, cols = [], []
-        for k, node in enumerate(nodes.tolist()):
-            found = self._edges[node]
-            assert found is not None
-            theirs = position[found]
-            theirs = theirs[theirs > k]
-            rows.append(np.full(len(theirs), k, dtype=np.int64))
-            cols.append(theirs)
-        if not rows:
+        found = [self._edges[node] for node in nodes.tolist()]
+        if not found:
             return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
-        return np.concatenate(rows), np.concatenate(cols)
+        rows = np.repeat(np.arange(len(nodes)), [len(f) for f in found if f is not None])
+        cols = position[np.concatenate([f for f in found if f is not None])]
+        keep = cols > rows
+        return rows[keep], cols[keep]
 
     def _fill(self, layer: EnvelopeLayer, nodes: np.ndarray) -> None:
         """Check, in one batch, the edges of the given nodes not checked yet."""

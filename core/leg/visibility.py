@@ -37,7 +37,7 @@ CORRIDOR_MIN_M = 300.0
 CORRIDOR_SHARE = 0.3
 """Envelopes within CORRIDOR_MIN_M (or this share of the leg's length, if more) of the
 straight line take part."""
-DENSE_NODES = 600
+DENSE_NODES = 200
 """A graph of more nodes keeps only the edges up to MAX_EDGE_M (the city's checked ones) and
 this leg's own; up to this many, it is complete."""
 FALLBACK_SHARE = 0.4
