@@ -195,21 +195,27 @@ def _tiles(args: argparse.Namespace) -> dict[str, Any]:
         buildings = _tiled(real, size)
         gc.collect()
         before = _rss_mb()
-        began = time.perf_counter()
+        began, cpu = time.perf_counter(), time.process_time()
         index = ObstacleIndex(buildings)
         index.layer(params.safety_distance_m)
         _ = index.prisms
-        built = time.perf_counter() - began
+        built, built_cpu = time.perf_counter() - began, time.process_time() - cpu
         rss = _rss_mb() - before
         runs, failures = _fly(legs, index, vehicle, params)
-        out[str(size)] = {"index_s": built, "rss_mb": rss, **runs, "failures": len(failures)}
+        out[str(size)] = {
+            "index_s": built,
+            "index_cpu_s": built_cpu,
+            "rss_mb": rss,
+            **runs,
+            "failures": len(failures),
+        }
         del index
         gc.collect()
     return out
 
 
 def _measure(args: argparse.Namespace) -> dict[str, Any]:
-    result = {"city": _city(args)}
+    result = {} if args.skip_city else {"city": _city(args)}
     if not args.skip_tiles:
         result["tiles"] = _tiles(args)
     return result
@@ -258,7 +264,11 @@ def _forward(args: argparse.Namespace) -> list[str]:
         "--sizes",
         *map(str, args.sizes),
     ]
-    return forwarded + (["--skip-tiles"] if args.skip_tiles else [])
+    return (
+        forwarded
+        + (["--skip-tiles"] if args.skip_tiles else [])
+        + (["--skip-city"] if args.skip_city else [])
+    )
 
 
 def _times(runs: dict[str, Any]) -> str:
@@ -272,7 +282,16 @@ def _times(runs: dict[str, Any]) -> str:
 
 
 def _report(label: str, result: dict[str, Any], baseline: dict[str, Any] | None = None) -> None:
-    city = result["city"]
+    city = result.get("city")
+    if city is None:
+        print(f"\n== {label}")
+    else:
+        _report_city(label, city, baseline)
+    if result.get("tiles"):
+        _report_tiles(result["tiles"])
+
+
+def _report_city(label: str, city: dict[str, Any], baseline: dict[str, Any] | None) -> None:
     print(
         f"\n== {label}: Chiyoda-Chuo-Minato, {city['buildings']} buildings "
         f"(index {city['index_s']:.1f} s)"
@@ -298,21 +317,22 @@ def _report(label: str, result: dict[str, Any], baseline: dict[str, Any] | None 
             f"{kind:11} {len(runs['times']):5d} {_times(runs)}  {reasons} "
             f"({runs['fixable']} fixable by a longer budget){energy}"
         )
-    tiles = result.get("tiles")
-    if not tiles:
-        return
+
+
+def _report_tiles(tiles: dict[str, Any]) -> None:
     print(
         f"{'tiled city':>11} {'legs':>5} {'median':>8} {'p90':>8} {'p99':>8} {'max':>8}  "
-        f"{'cpu med':>8} {'cpu p99':>8} {'cpu max':>8} {'index':>7} {'RSS':>7}"
+        f"{'cpu med':>8} {'cpu p99':>8} {'cpu max':>8} {'index':>7} {'(CPU)':>7} {'RSS':>7}"
     )
-    first = None
+    first, first_cpu = None, None
     for size, runs in tiles.items():
-        median = statistics.median(runs["times"])
-        first = first or median
+        median, median_cpu = statistics.median(runs["times"]), statistics.median(runs["cpu"])
+        first, first_cpu = first or median, first_cpu or median_cpu
         print(
             f"{int(size):11,d} {len(runs['times']):5d} {_times(runs)} "
-            f"{runs['index_s']:6.1f}s {runs['rss_mb']:5.0f}MB  median x{median / first:.2f} "
-            f"of the smallest, {runs['failures']} failures"
+            f"{runs['index_s']:6.1f}s {runs['index_cpu_s']:6.1f}s {runs['rss_mb']:5.0f}MB  "
+            f"median x{median / first:.2f} (CPU x{median_cpu / first_cpu:.2f}) of the smallest, "
+            f"{runs['failures']} failures"
         )
 
 
@@ -325,6 +345,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--retry-budget", type=float, default=30.0, help="for failures (s)")
     parser.add_argument("--sizes", type=int, nargs="*", default=list(TILE_SIZES))
     parser.add_argument("--skip-tiles", action="store_true")
+    parser.add_argument("--skip-city", action="store_true")
     parser.add_argument("--baseline", metavar="REF", help="also measure the core of REF first")
     parser.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
