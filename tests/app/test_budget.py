@@ -26,8 +26,9 @@ SLOW_CITY = collection(
         for j in range(12)
     ]
 )
-"""144 blocks 25 m wide, taller than the ceiling, in 15 m streets: a real leg across takes
-the leg planner 1-2.5 s on this machine."""
+"""144 blocks 25 m wide, taller than the ceiling, in 15 m streets: a real leg across took the
+leg planner 1-2.5 s on this machine before issue 11 (its visibility graph now often flies the
+one across within half a second)."""
 
 
 def _slow_city(client: TestClient) -> str:
@@ -53,7 +54,10 @@ def test_a_path_across_a_slow_city_answers_within_its_budget(client: TestClient)
         "options": {"time_budget_s": 0.5},
     }
     response, elapsed = _timed(lambda: client.post("/v1/paths", json=body))
-    assert_problem(response, 422, "planning_timeout")
+    # Since the leg planner's dense-city work (issue 11) this leg may also be flown within
+    # the budget; either way the answer comes in time, and a timeout is the typed problem.
+    if response.status_code != 200:
+        assert_problem(response, 422, "planning_timeout")
     assert elapsed <= 0.5 + ANSWER_SLACK_S, f"answered after {elapsed:.2f} s"
 
 
