@@ -62,9 +62,10 @@ def level_detour(
     deadline: float,
 ) -> Detour | None:
     """The shortest level way round on the visibility graph of the envelopes, for when the
-    tangent-guided search boxes itself in, for a vehicle that can gain height over its start:
-    at the start's altitude, and also just under the ceiling, where few buildings still stand
-    in the way. The cheaper of the two in energy (the climb included) wins."""
+    tangent-guided search boxes itself in or takes long (then it is the search's incumbent),
+    for a vehicle that can gain height over its start: at the start's altitude, and also just
+    under the ceiling, where few buildings still stand in the way. The cheaper of the two in
+    energy (the climb included) wins."""
     rates = energy_rates(vehicle, payload_kg)
     altitudes = [start[2]]
     high = checker.ceiling_m - 1.0
