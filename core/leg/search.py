@@ -25,10 +25,11 @@ import heapq
 import itertools
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
 import shapely
 import shapely.geometry.polygon
 
@@ -73,6 +74,14 @@ class SearchSettings:
     strategy: Strategy
     deadline: float
     max_expansions: int = 4000
+    incumbent: Callable[[], float] | None = None
+    """Asked once, after `incumbent_after` expansions of a best-first search, for the energy
+    (from the search's start, the landing included) of a path found another way (the
+    visibility graph): from then on the search stops where nothing left can beat it, or
+    after `incumbent_extra` more expansions (in a dense city a best-first search can go on
+    for long below the bound, only to end a little cheaper, or not at all)."""
+    incumbent_after: int = 0
+    incumbent_extra: int = 0
 
 
 @dataclass(frozen=True)
@@ -112,6 +121,29 @@ class SearchFailure:
     message: str
     building_index: int | None
     decisions: tuple[Decision, ...] = ()
+
+
+class _Allowance:
+    """How long one search may go on: `max_expansions` expansions, and once the incumbent is
+    known (best first only), only while the next state can still beat it, and for at most
+    `incumbent_extra` more expansions."""
+
+    def __init__(self, settings: SearchSettings, best_first: bool) -> None:
+        self.s = settings
+        self.best_first = best_first
+        self.expansions = 0
+        self.limit = settings.max_expansions
+        self.bound = math.inf
+
+    def spent(self, state: _State) -> bool:
+        """Count the expansion of `state`; whether the search should stop instead."""
+        self.expansions += 1
+        incumbent = self.s.incumbent
+        if self.best_first and incumbent and self.expansions == self.s.incumbent_after:
+            self.bound = incumbent()
+            if math.isfinite(self.bound):
+                self.limit = min(self.limit, self.expansions + self.s.incumbent_extra)
+        return self.expansions > self.limit or state.f >= self.bound
 
 
 class LegSearch:
@@ -333,7 +365,7 @@ class LegSearch:
         grow = self.margins.grow_m + TANGENT_CLEARANCE_M
         for _ in range(MAX_CLUSTER_ROUNDS):
             vertices = [v for e in sorted(cluster) for v in ellipse_polygon(self._ellipse(e, grow))]
-            hull = shapely.MultiPoint(vertices).convex_hull
+            hull = shapely.convex_hull(shapely.multipoints(np.asarray(vertices)))
             if not isinstance(hull, shapely.Polygon):
                 return None
             ring = list(shapely.geometry.polygon.orient(hull, 1.0).exterior.coords)[:-1]
@@ -576,7 +608,7 @@ class LegSearch:
                 stack.append(state)
 
         push(root)
-        expansions = 0
+        allowance = _Allowance(self.s, best_first)
         while frontier or stack:
             if time.monotonic() > self.s.deadline:
                 return SearchFailure(
@@ -591,8 +623,7 @@ class LegSearch:
             if key in closed:
                 continue
             closed.add(key)
-            expansions += 1
-            if expansions > self.s.max_expansions:
+            if allowance.spent(state):
                 break
             children = self._expand(state)
             for child in children if best_first else reversed(children):
