@@ -1,19 +1,115 @@
 """The search for rich vehicle-routing problems (fleets, time windows, release times, multi-trip
 with reloads at depots) stated as a `pyvrp.ProblemData`: the one entry point the dispatch layer
 and `bench.mtvrptwr` share, so the benchmark measures what dispatch runs.
+
+PyVRP 0.14's solver is an iterated local search with late-acceptance hill climbing. On the
+multi-trip instances with release times (bench.mtvrptwr) its default history of 300 solutions
+accepts too much: the current solution drifts far from the best and most of the budget is spent
+on solutions that cannot become a new best. The search here runs the same solver in phases:
+
+1. an exploration phase with a shorter late-acceptance history;
+2. intensification phases, each a fresh run (new random stream) that starts from the best
+   solution so far, and whose result is kept only if it is feasible and cheaper.
+
+Every phase is stopped by one shared monotonic deadline (and, for reproducible tests, by an
+optional iteration cap), so the whole search honours `budget_s`.
 """
 
 from __future__ import annotations
 
+import time
+from dataclasses import dataclass
+
 import pyvrp
-from pyvrp.stop import MaxRuntime
+from pyvrp.IteratedLocalSearch import IteratedLocalSearchParams
+
+# Late-acceptance history of every phase (PyVRP's default is 300); measured in bench.mtvrptwr.
+HISTORY_LENGTH = 100
+# Share of the budget (or of the iteration cap) given to the exploration phase.
+EXPLORATION_SHARE = 0.5
+# Number of intensification phases that share the rest of the budget.
+INTENSIFICATION_PHASES = 4
+# Share of the budget of each phase, in order (they sum to 1).
+_PHASE_SHARES = (
+    EXPLORATION_SHARE,
+    *[(1 - EXPLORATION_SHARE) / INTENSIFICATION_PHASES] * INTENSIFICATION_PHASES,
+)
 
 
-def search_vrp(data: pyvrp.ProblemData, budget_s: float, seed: int = 0) -> pyvrp.Solution:
-    """The best solution found for `data` within `budget_s` seconds of the monotonic clock."""
-    if not budget_s > 0:
-        raise ValueError("budget_s must be > 0")
+@dataclass
+class _Stop:
+    """A PyVRP stopping criterion: a monotonic deadline and an optional iteration cap."""
+
+    deadline: float
+    max_iterations: int | None = None
+    iterations: int = 0
+
+    def __call__(self, _best_cost: float) -> bool:
+        """True once the deadline has passed or the cap is reached (PyVRP's protocol)."""
+        if self.max_iterations is not None and self.iterations >= self.max_iterations:
+            return True
+        self.iterations += 1
+        return time.monotonic() >= self.deadline
+
+
+def _params() -> pyvrp.SolveParams:
+    """Solver parameters of every phase."""
+    return pyvrp.SolveParams(ils=IteratedLocalSearchParams(history_length=HISTORY_LENGTH))
+
+
+def _run(
+    data: pyvrp.ProblemData, stop: _Stop, seed: int, start: pyvrp.Solution | None
+) -> pyvrp.Solution:
+    """One PyVRP run from `start` (PyVRP builds a random one when None)."""
     result = pyvrp.solve(
-        data, stop=MaxRuntime(budget_s), seed=seed, collect_stats=False, display=False
+        data,
+        stop=stop,
+        seed=seed,
+        collect_stats=False,
+        display=False,
+        params=_params(),
+        initial_solution=start,
     )
     return result.best
+
+
+def _better(candidate: pyvrp.Solution, incumbent: pyvrp.Solution) -> bool:
+    """Whether `candidate` should replace `incumbent`: feasible first, then cheaper."""
+    if candidate.is_feasible() != incumbent.is_feasible():
+        return candidate.is_feasible()
+    return candidate.distance_cost() + candidate.duration_cost() < (
+        incumbent.distance_cost() + incumbent.duration_cost()
+    )
+
+
+def search_vrp(
+    data: pyvrp.ProblemData,
+    budget_s: float,
+    seed: int = 0,
+    *,
+    max_iterations: int | None = None,
+) -> pyvrp.Solution:
+    """The best solution found for `data` within `budget_s` seconds of the monotonic clock.
+
+    `max_iterations` caps the total number of solver iterations as well (split between the
+    phases as the budget is), which makes a run independent of the machine's speed: tests and
+    development comparisons use it, dispatch does not.
+    """
+    if not budget_s > 0:
+        raise ValueError("budget_s must be > 0")
+    if max_iterations is not None and max_iterations < 1:
+        raise ValueError("max_iterations must be >= 1")
+    start = time.monotonic()
+    best: pyvrp.Solution | None = None
+    elapsed_share = 0.0
+    for phase, share in enumerate(_PHASE_SHARES):
+        elapsed_share += share
+        deadline = start + elapsed_share * budget_s
+        if best is not None and time.monotonic() >= deadline:
+            continue
+        cap = None if max_iterations is None else max(1, round(share * max_iterations))
+        candidate = _run(data, _Stop(deadline, cap), seed + phase, best)
+        if best is None or _better(candidate, best):
+            best = candidate
+    assert best is not None  # the first phase always runs
+    return best

@@ -1,0 +1,110 @@
+"""search_vrp on a tiny fleet problem with time windows, release times and reloads."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator
+
+import pytest
+import pyvrp
+
+from core.routing import vrp_search
+from core.routing.vrp_search import search_vrp
+
+# (x, y, demand, window start, window end, release time) of each client.
+CLIENTS = [
+    (10, 0, 4, 0, 400, 0),
+    (0, 12, 5, 0, 400, 0),
+    (-9, 3, 3, 50, 500, 30),
+    (5, -11, 6, 0, 300, 0),
+    (14, 9, 4, 100, 600, 80),
+    (-6, -8, 5, 0, 600, 120),
+    (3, 15, 2, 150, 700, 0),
+    (-12, -2, 6, 200, 800, 150),
+]
+CAPACITY = 10  # below the total demand of 35: every vehicle must reload at the depot
+
+
+def tiny_problem() -> pyvrp.ProblemData:
+    """Two vehicles of capacity 10 for 8 clients: several trips each, windows to respect."""
+    model = pyvrp.Model()
+    points = [model.add_location(0, 0)]
+    depot = model.add_depot(points[0], tw_late=2000)
+    for x, y, demand, early, late, release in CLIENTS:
+        point = model.add_location(x, y)
+        points.append(point)
+        model.add_client(
+            point,
+            delivery=demand,
+            service_duration=5,
+            tw_early=early,
+            tw_late=late,
+            release_time=release,
+        )
+    model.add_vehicle_type(num_available=2, capacity=CAPACITY, tw_late=2000, reload_depots=[depot])
+    for a in points:
+        for b in points:
+            d = round(math.hypot(a.x - b.x, a.y - b.y))
+            model.add_edge(a, b, distance=d, duration=d)
+    return model.data()
+
+
+def test_feasible_with_reloads() -> None:
+    solution = search_vrp(tiny_problem(), budget_s=30.0, seed=3, max_iterations=300)
+    assert solution.is_feasible()
+    assert solution.is_complete()
+    assert solution.num_clients() == len(CLIENTS)
+    assert solution.num_trips() > solution.num_routes()  # the capacity forces reloads
+    for route in solution.routes():
+        for visit in route.schedule():
+            if visit.is_client():
+                client = tiny_problem().client(visit.idx)
+                assert client.tw_early <= visit.start_time <= client.tw_late
+
+
+def test_never_costlier_than_its_first_phase(monkeypatch: pytest.MonkeyPatch) -> None:
+    phases: list[pyvrp.Solution] = []
+    original = vrp_search._run
+
+    def recording(*args: object, **kwargs: object) -> pyvrp.Solution:
+        result = original(*args, **kwargs)  # type: ignore[arg-type]
+        phases.append(result)
+        return result
+
+    monkeypatch.setattr(vrp_search, "_run", recording)
+    for seed in range(3):
+        phases.clear()
+        best = search_vrp(tiny_problem(), budget_s=30.0, seed=seed, max_iterations=60)
+        assert len(phases) == len(vrp_search._PHASE_SHARES)
+        assert phases[0].is_feasible()
+        assert best.is_feasible()
+        assert best.distance_cost() <= min(p.distance_cost() for p in phases if p.is_feasible())
+
+
+def test_budget_is_a_deadline(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A fake clock ticking 0.01 s per reading: no phase runs past start + budget."""
+
+    def ticks() -> Iterator[float]:
+        now = 1000.0
+        while True:
+            yield now
+            now += 0.01
+
+    clock = ticks()
+    readings: list[float] = []
+
+    def monotonic() -> float:
+        readings.append(next(clock))
+        return readings[-1]
+
+    monkeypatch.setattr(vrp_search.time, "monotonic", monotonic)
+    solution = search_vrp(tiny_problem(), budget_s=0.5, seed=0)
+    assert solution.is_feasible()
+    assert readings[-1] <= 1000.0 + 0.5 + 0.02
+
+
+def test_rejects_a_budget_that_is_not_positive() -> None:
+    with pytest.raises(ValueError, match="budget_s"):
+        search_vrp(tiny_problem(), budget_s=0.0)
+    with pytest.raises(ValueError, match="max_iterations"):
+        search_vrp(tiny_problem(), budget_s=1.0, max_iterations=0)
