@@ -44,7 +44,7 @@ class _Stop:
     max_iterations: int | None = None
     iterations: int = 0
 
-    def __call__(self, _best_cost: float) -> bool:
+    def __call__(self, best_cost: int) -> bool:  # noqa: ARG002 (PyVRP passes it)
         """True once the deadline has passed or the cap is reached (PyVRP's protocol)."""
         if self.max_iterations is not None and self.iterations >= self.max_iterations:
             return True
