@@ -4,32 +4,38 @@ and `bench.mtvrptwr` share, so the benchmark measures what dispatch runs.
 
 PyVRP 0.14's solver is an iterated local search with late-acceptance hill climbing. On the
 multi-trip instances with release times (bench.mtvrptwr) its default history of 300 solutions
-accepts too much: the current solution drifts far from the best and most of the budget is spent
-on solutions that cannot become a new best. The search here runs the same solver in phases:
+accepts too much for budgets of seconds: the current solution drifts far from the best and most
+of the budget goes to solutions that cannot become a new best. The search here runs the same
+solver in phases sharing one budget:
 
-1. an exploration phase with a shorter late-acceptance history;
-2. intensification phases, each a fresh run (new random stream) that starts from the best
-   solution so far, and whose result is kept only if it is feasible and cheaper.
+1. exploration: a run with a shorter late-acceptance history, from PyVRP's random start;
+2. intensification: fresh runs (each its own random stream) from the best solution so far,
+   its trips first dealt to the vehicles anew (`vrp_trips.reassign_trips`, same cost, the
+   schedules' slack elsewhere), each result kept only if feasible and cheaper.
 
-Every phase is stopped by one shared monotonic deadline (and, for reproducible tests, by an
-optional iteration cap), so the whole search honours `budget_s`.
+Every phase ends at its share of one monotonic deadline (and, for reproducible tests, of an
+optional iteration cap), so the whole search honours `budget_s`. Measured in bench.mtvrptwr
+(README): the shares and the history length were chosen there.
 """
 
 from __future__ import annotations
 
+import random
 import time
 from dataclasses import dataclass
 
 import pyvrp
 from pyvrp.IteratedLocalSearch import IteratedLocalSearchParams
 
-# Late-acceptance history of every phase (PyVRP's default is 300); measured in bench.mtvrptwr.
-HISTORY_LENGTH = 100
-# Share of the budget (or of the iteration cap) given to the exploration phase.
-EXPLORATION_SHARE = 0.5
-# Number of intensification phases that share the rest of the budget.
-INTENSIFICATION_PHASES = 4
-# Share of the budget of each phase, in order (they sum to 1).
+from core.routing.vrp_trips import reassign_trips
+
+# Late-acceptance history of every phase (PyVRP's default is 300).
+HISTORY_LENGTH = 50
+# Share of the budget (and of the iteration cap) of the exploration phase.
+EXPLORATION_SHARE = 0.3
+# Number of intensification phases sharing the rest equally.
+INTENSIFICATION_PHASES = 6
+# Share of each phase, in order (they sum to 1).
 _PHASE_SHARES = (
     EXPLORATION_SHARE,
     *[(1 - EXPLORATION_SHARE) / INTENSIFICATION_PHASES] * INTENSIFICATION_PHASES,
@@ -100,6 +106,7 @@ def search_vrp(
     if max_iterations is not None and max_iterations < 1:
         raise ValueError("max_iterations must be >= 1")
     start = time.monotonic()
+    rng = random.Random(seed)
     best: pyvrp.Solution | None = None
     elapsed_share = 0.0
     for phase, share in enumerate(_PHASE_SHARES):
@@ -108,7 +115,8 @@ def search_vrp(
         if best is not None and time.monotonic() >= deadline:
             continue
         cap = None if max_iterations is None else max(1, round(share * max_iterations))
-        candidate = _run(data, _Stop(deadline, cap), seed + phase, best)
+        origin = None if best is None else reassign_trips(data, best, rng) or best
+        candidate = _run(data, _Stop(deadline, cap), seed + phase, origin)
         if best is None or _better(candidate, best):
             best = candidate
     assert best is not None  # the first phase always runs

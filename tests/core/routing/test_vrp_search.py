@@ -3,13 +3,17 @@
 from __future__ import annotations
 
 import math
+import random
 from collections.abc import Iterator
 
 import pytest
 import pyvrp
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
-from core.routing import vrp_search
+from core.routing import vrp_search, vrp_trips
 from core.routing.vrp_search import search_vrp
+from core.routing.vrp_trips import reassign_trips
 
 # (x, y, demand, window start, window end, release time) of each client.
 CLIENTS = [
@@ -108,3 +112,30 @@ def test_rejects_a_budget_that_is_not_positive() -> None:
         search_vrp(tiny_problem(), budget_s=0.0)
     with pytest.raises(ValueError, match="max_iterations"):
         search_vrp(tiny_problem(), budget_s=1.0, max_iterations=0)
+
+
+def _trip_set(solution: pyvrp.Solution) -> set[tuple[int, ...]]:
+    return set(vrp_trips._trips(solution))
+
+
+@settings(max_examples=15, deadline=None)
+@given(seed=st.integers(0, 10_000))
+def test_reassigned_trips_keep_cost_and_trips(seed: int) -> None:
+    data = tiny_problem()
+    start = search_vrp(data, budget_s=30.0, seed=1, max_iterations=40)
+    again = reassign_trips(data, start, random.Random(seed))
+    assert again is not None  # two vehicles, a long shift: some dealing always fits
+    assert again.is_feasible()
+    assert again.distance() == start.distance()
+    assert _trip_set(again) == _trip_set(start)
+
+
+def test_no_reassignment_for_a_mixed_fleet() -> None:
+    data = tiny_problem()
+    vehicle = data.vehicle_type(0)
+    mixed = data.replace(
+        vehicle_types=[vehicle.replace(num_available=1), vehicle.replace(num_available=1)]
+    )
+    start = search_vrp(mixed, budget_s=30.0, seed=1, max_iterations=40)
+    assert start.is_feasible()
+    assert reassign_trips(mixed, start, random.Random(0)) is None
