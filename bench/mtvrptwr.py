@@ -120,7 +120,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     worse = []
     failures = []
     for path in paths:
-        optimum = read_known_solution(path.with_suffix(".sol")).cost
+        known = read_known_solution(path.with_suffix(".sol"))
+        optimum = f"{known.cost}{'' if known.optimal else '*'}"
         outcome = {
             name: run(path, solver, args.budget_s, args.seed) for name, solver in SOLVERS.items()
         }
@@ -143,6 +144,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             f"({paths[worst].stem}) over {len(values)} instances"
         )
     print(f"ours costlier than PyVRP alone on: {', '.join(worse) or 'none'}")
+    print("* best known, not proven optimal")
     for failure in failures:
         print(f"CHECK FAILED {failure}")
     return 1 if failures else 0
