@@ -8,7 +8,8 @@ accepts too much for budgets of seconds: the current solution drifts far from th
 of the budget goes to solutions that cannot become a new best. The search here runs the same
 solver in phases sharing one budget:
 
-1. exploration: a run with a shorter late-acceptance history, from PyVRP's random start;
+1. exploration: a run with a shorter late-acceptance history and a narrower granular
+   neighbourhood (more iterations per second), from PyVRP's random start;
 2. intensification: fresh runs (each its own random stream) from the best solution so far,
    its trips first dealt to the vehicles anew (`vrp_trips.reassign_trips`, same cost, the
    schedules' slack elsewhere), each result kept only if feasible and cheaper.
@@ -26,11 +27,15 @@ from dataclasses import dataclass
 
 import pyvrp
 from pyvrp.IteratedLocalSearch import IteratedLocalSearchParams
+from pyvrp.search import NeighbourhoodParams
 
 from core.routing.vrp_trips import reassign_trips
 
 # Late-acceptance history of every phase (PyVRP's default is 300).
 HISTORY_LENGTH = 50
+# Granular neighbourhood per client (PyVRP's default is 50): half the moves to evaluate, 2.3
+# times the iterations per CPU second on R210R0.5, which pays more than the wider neighbourhood.
+NUM_NEIGHBOURS = 25
 # Share of the budget (and of the iteration cap) of the exploration phase.
 EXPLORATION_SHARE = 0.3
 # Number of intensification phases sharing the rest equally.
@@ -60,7 +65,10 @@ class _Stop:
 
 def _params() -> pyvrp.SolveParams:
     """Solver parameters of every phase."""
-    return pyvrp.SolveParams(ils=IteratedLocalSearchParams(history_length=HISTORY_LENGTH))
+    return pyvrp.SolveParams(
+        ils=IteratedLocalSearchParams(history_length=HISTORY_LENGTH),
+        neighbourhood=NeighbourhoodParams(num_neighbours=NUM_NEIGHBOURS),
+    )
 
 
 def _run(
