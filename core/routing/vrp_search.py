@@ -87,13 +87,16 @@ def _run(
     return result.best
 
 
-def _better(candidate: pyvrp.Solution, incumbent: pyvrp.Solution) -> bool:
-    """Whether `candidate` should replace `incumbent`: feasible first, then cheaper."""
+def _better(data: pyvrp.ProblemData, candidate: pyvrp.Solution, incumbent: pyvrp.Solution) -> bool:
+    """Whether `candidate` should replace `incumbent`: feasible first, then a lower objective.
+
+    The objective is PyVRP's own (distance, duration, fixed vehicle, overtime and prize costs),
+    so whatever dispatch states in `data` is what the phases compete on.
+    """
     if candidate.is_feasible() != incumbent.is_feasible():
         return candidate.is_feasible()
-    return candidate.distance_cost() + candidate.duration_cost() < (
-        incumbent.distance_cost() + incumbent.duration_cost()
-    )
+    objective = pyvrp.CostEvaluator([0.0] * data.num_load_dimensions, 0.0, 0.0)
+    return objective.penalised_cost(candidate) < objective.penalised_cost(incumbent)
 
 
 def search_vrp(
@@ -123,9 +126,12 @@ def search_vrp(
         if best is not None and time.monotonic() >= deadline:
             continue
         cap = None if max_iterations is None else max(1, round(share * max_iterations))
-        origin = None if best is None else reassign_trips(data, best, rng) or best
+        origin = best
+        if best is not None:
+            dealt = reassign_trips(data, best, rng)
+            origin = best if dealt is None else dealt
         candidate = _run(data, _Stop(deadline, cap), seed + phase, origin)
-        if best is None or _better(candidate, best):
+        if best is None or _better(data, candidate, best):
             best = candidate
     assert best is not None  # the first phase always runs
     return best
