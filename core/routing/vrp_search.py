@@ -3,20 +3,22 @@ with reloads at depots) stated as a `pyvrp.ProblemData`: the one entry point the
 and `bench.mtvrptwr` share, so the benchmark measures what dispatch runs.
 
 PyVRP 0.14's solver is an iterated local search with late-acceptance hill climbing. On the
-multi-trip instances with release times (bench.mtvrptwr) its default history of 300 solutions
-accepts too much for budgets of seconds: the current solution drifts far from the best and most
-of the budget goes to solutions that cannot become a new best. The search here runs the same
-solver in phases sharing one budget:
+multi-trip instances with release times (bench.mtvrptwr) its defaults (a history of 300
+solutions, 50 granular neighbours) do well on clustered customers but, for budgets of seconds,
+let the current solution drift far from the best on scattered ones. The search here runs the
+solver in phases on one budget, each result kept only if feasible and cheaper:
 
-1. exploration: a run with a shorter late-acceptance history and a narrower granular
-   neighbourhood (more iterations per second), from PyVRP's random start;
-2. intensification: fresh runs (each its own random stream) from the best solution so far,
-   its trips first dealt to the vehicles anew (`vrp_trips.reassign_trips`, same cost, the
-   schedules' slack elsewhere), each result kept only if feasible and cheaper.
+1. PyVRP exactly as `pyvrp.solve` runs it, same seed, for 40 % of the budget: what PyVRP alone
+   would have found by then is the floor;
+2. an exploration run from a new random start with a history of 50 and 25 neighbours (more
+   iterations per second, less drift), for 25 %;
+3. intensification: four short runs with those settings, each from the best solution so far,
+   its trips first dealt to the vehicles anew (`vrp_trips.reassign_trips`: the same trips and
+   cost, the schedules' slack elsewhere).
 
 Every phase ends at its share of one monotonic deadline (and, for reproducible tests, of an
-optional iteration cap), so the whole search honours `budget_s`. Measured in bench.mtvrptwr
-(README): the shares and the history length were chosen there.
+optional iteration cap), so the whole search honours `budget_s`. The settings were measured in
+bench.mtvrptwr (README).
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ from __future__ import annotations
 import random
 import time
 from dataclasses import dataclass
+from enum import Enum
 
 import pyvrp
 from pyvrp.IteratedLocalSearch import IteratedLocalSearchParams
@@ -31,19 +34,40 @@ from pyvrp.search import NeighbourhoodParams
 
 from core.routing.vrp_trips import reassign_trips
 
-# Late-acceptance history of every phase (PyVRP's default is 300).
+# Late-acceptance history of our phases (PyVRP's default is 300).
 HISTORY_LENGTH = 50
-# Granular neighbourhood per client (PyVRP's default is 50): half the moves to evaluate, 2.3
-# times the iterations per CPU second on R210R0.5, which pays more than the wider neighbourhood.
+# Granular neighbourhood per client of our phases (PyVRP's default is 50): half the moves to
+# evaluate, 2.3 times the iterations per CPU second on R210R0.5.
 NUM_NEIGHBOURS = 25
-# Share of the budget (and of the iteration cap) of the exploration phase.
-EXPLORATION_SHARE = 0.3
-# Number of intensification phases sharing the rest equally.
-INTENSIFICATION_PHASES = 6
-# Share of each phase, in order (they sum to 1).
-_PHASE_SHARES = (
-    EXPLORATION_SHARE,
-    *[(1 - EXPLORATION_SHARE) / INTENSIFICATION_PHASES] * INTENSIFICATION_PHASES,
+
+
+class _Start(Enum):
+    """Where a phase starts."""
+
+    RANDOM = "random"  # PyVRP's own construction
+    BEST = "best"  # the best solution so far, its trips dealt to the vehicles anew
+
+
+@dataclass(frozen=True)
+class _Phase:
+    """One PyVRP run of the search: its share of the budget, its parameters, its start."""
+
+    share: float
+    params: pyvrp.SolveParams
+    start: _Start
+
+
+_PYVRP = pyvrp.SolveParams()
+_OURS = pyvrp.SolveParams(
+    ils=IteratedLocalSearchParams(history_length=HISTORY_LENGTH),
+    neighbourhood=NeighbourhoodParams(num_neighbours=NUM_NEIGHBOURS),
+)
+_INTENSIFICATION_PHASES = 4
+# The phases in order; their shares sum to 1.
+_PHASES = (
+    _Phase(0.4, _PYVRP, _Start.RANDOM),
+    _Phase(0.25, _OURS, _Start.RANDOM),
+    *[_Phase(0.35 / _INTENSIFICATION_PHASES, _OURS, _Start.BEST)] * _INTENSIFICATION_PHASES,
 )
 
 
@@ -63,16 +87,12 @@ class _Stop:
         return time.monotonic() >= self.deadline
 
 
-def _params() -> pyvrp.SolveParams:
-    """Solver parameters of every phase."""
-    return pyvrp.SolveParams(
-        ils=IteratedLocalSearchParams(history_length=HISTORY_LENGTH),
-        neighbourhood=NeighbourhoodParams(num_neighbours=NUM_NEIGHBOURS),
-    )
-
-
 def _run(
-    data: pyvrp.ProblemData, stop: _Stop, seed: int, start: pyvrp.Solution | None
+    data: pyvrp.ProblemData,
+    stop: _Stop,
+    seed: int,
+    params: pyvrp.SolveParams,
+    start: pyvrp.Solution | None,
 ) -> pyvrp.Solution:
     """One PyVRP run from `start` (PyVRP builds a random one when None)."""
     result = pyvrp.solve(
@@ -81,7 +101,7 @@ def _run(
         seed=seed,
         collect_stats=False,
         display=False,
-        params=_params(),
+        params=params,
         initial_solution=start,
     )
     return result.best
@@ -120,17 +140,17 @@ def search_vrp(
     rng = random.Random(seed)
     best: pyvrp.Solution | None = None
     elapsed_share = 0.0
-    for phase, share in enumerate(_PHASE_SHARES):
-        elapsed_share += share
+    for index, phase in enumerate(_PHASES):
+        elapsed_share += phase.share
         deadline = start + elapsed_share * budget_s
         if best is not None and time.monotonic() >= deadline:
             continue
-        cap = None if max_iterations is None else max(1, round(share * max_iterations))
-        origin = best
-        if best is not None:
+        cap = None if max_iterations is None else max(1, round(phase.share * max_iterations))
+        origin = None
+        if phase.start is _Start.BEST and best is not None:
             dealt = reassign_trips(data, best, rng)
             origin = best if dealt is None else dealt
-        candidate = _run(data, _Stop(deadline, cap), seed + phase, origin)
+        candidate = _run(data, _Stop(deadline, cap), seed + index, phase.params, origin)
         if best is None or _better(data, candidate, best):
             best = candidate
     assert best is not None  # the first phase always runs

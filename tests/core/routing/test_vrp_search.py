@@ -79,7 +79,7 @@ def test_never_costlier_than_its_first_phase(monkeypatch: pytest.MonkeyPatch) ->
     for seed in range(3):
         phases.clear()
         best = search_vrp(tiny_problem(), budget_s=30.0, seed=seed, max_iterations=60)
-        assert len(phases) == len(vrp_search._PHASE_SHARES)
+        assert len(phases) == len(vrp_search._PHASES)
         assert phases[0].is_feasible()
         assert best.is_feasible()
         assert best.distance_cost() <= min(p.distance_cost() for p in phases if p.is_feasible())
