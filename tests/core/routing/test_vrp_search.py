@@ -10,6 +10,7 @@ import pytest
 import pyvrp
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from pyvrp.stop import MaxIterations
 
 from core.routing import vrp_search, vrp_trips
 from core.routing.vrp_search import search_vrp
@@ -66,16 +67,22 @@ def test_feasible_with_reloads() -> None:
                 assert client.tw_early <= visit.start_time <= client.tw_late
 
 
-def test_never_costlier_than_its_first_phase(monkeypatch: pytest.MonkeyPatch) -> None:
-    phases: list[pyvrp.Solution] = []
+@pytest.fixture
+def phases(monkeypatch: pytest.MonkeyPatch) -> list[pyvrp.Solution]:
+    """The result of every phase of the searches run in the test, in order."""
+    results: list[pyvrp.Solution] = []
     original = vrp_search._run
 
     def recording(*args: object, **kwargs: object) -> pyvrp.Solution:
         result = original(*args, **kwargs)  # type: ignore[arg-type]
-        phases.append(result)
+        results.append(result)
         return result
 
     monkeypatch.setattr(vrp_search, "_run", recording)
+    return results
+
+
+def test_never_costlier_than_its_first_phase(phases: list[pyvrp.Solution]) -> None:
     for seed in range(3):
         phases.clear()
         best = search_vrp(tiny_problem(), budget_s=30.0, seed=seed, max_iterations=60)
@@ -83,6 +90,15 @@ def test_never_costlier_than_its_first_phase(monkeypatch: pytest.MonkeyPatch) ->
         assert phases[0].is_feasible()
         assert best.is_feasible()
         assert best.distance_cost() <= min(p.distance_cost() for p in phases if p.is_feasible())
+
+
+def test_first_phase_is_pyvrp_alone(phases: list[pyvrp.Solution]) -> None:
+    """The floor: the first phase is what `pyvrp.solve` finds with the same seed and stop."""
+    data = tiny_problem()
+    search_vrp(data, budget_s=30.0, seed=7, max_iterations=100)
+    first = round(vrp_search._PHASES[0].share * 100)
+    alone = pyvrp.solve(data, stop=MaxIterations(first), seed=7, collect_stats=False).best
+    assert phases[0] == alone
 
 
 def test_budget_is_a_deadline(monkeypatch: pytest.MonkeyPatch) -> None:
