@@ -242,7 +242,7 @@ def replan_service(
     status_code=status.HTTP_201_CREATED,
     responses={
         **created("The new plan; `Location` is its URL.", "/v1/plans/{plan_id}"),
-        **problem_responses(404, 409, 422, 503),
+        **problem_responses(400, 404, 409, 422, 503),
     },
 )
 def replan_plan(
