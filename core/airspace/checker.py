@@ -44,7 +44,7 @@ import itertools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 
@@ -123,6 +123,22 @@ class KeepOut(Protocol):
     def corners(self, altitude_m: float, margin_m: float) -> Sequence[Point2]:
         """Points just outside what it keeps out at `altitude_m`, `margin_m` or more away:
         nodes of a visibility graph round it (a convex outline's vertices pushed out)."""
+        ...
+
+
+@runtime_checkable
+class BatchKeepOut(KeepOut, Protocol):
+    """A `KeepOut` that also answers for many waypoints or segments at once (a restriction
+    volume set: one bulk query of its tree instead of one per segment, which was most of the
+    cost of a visibility graph among volumes). The checker uses these where a keep-out has
+    them, by the same rules as `point_clear` and `segment_clear`."""
+
+    def points_clear(self, points: FloatArray) -> np.ndarray:
+        """`point_clear` of each row of an (N, 3) array."""
+        ...
+
+    def segments_clear(self, ends: FloatArray) -> np.ndarray:
+        """`segment_clear` of each row x0, y0, z0, x1, y1, z1 of an (N, 6) array."""
         ...
 
 
@@ -270,9 +286,13 @@ class AirspaceChecker:
         for i in near_exempt.tolist():
             if clear[i] and self.exempt_conflict(_pair(ends[i])) is not None:
                 clear[i] = False
-        if self.keep_out:
-            for i in np.flatnonzero(clear).tolist():
-                clear[i] = self.keep_out_clear(_pair(ends[i]))
+        for k in self.keep_out:
+            left = np.flatnonzero(clear)
+            if isinstance(k, BatchKeepOut):
+                clear[left] = k.segments_clear(ends[left])
+            else:
+                for i in left.tolist():
+                    clear[i] = k.segment_clear(*_pair(ends[i]))
         return clear
 
     def points_clear(self, points: FloatArray) -> np.ndarray:
@@ -281,10 +301,14 @@ class AirspaceChecker:
         margins = self.margins
         inside = self.layer.points_inside(points, margins.hard_m, margins.top_m)
         clear: np.ndarray = (points[:, 2] <= self.ceiling_m) & ~inside
-        if self.keep_out:
-            for i in np.flatnonzero(clear).tolist():
-                p = (float(points[i, 0]), float(points[i, 1]), float(points[i, 2]))
-                clear[i] = all(k.point_clear(p) for k in self.keep_out)
+        for k in self.keep_out:
+            left = np.flatnonzero(clear)
+            if isinstance(k, BatchKeepOut):
+                clear[left] = k.points_clear(points[left])
+            else:
+                for i in left.tolist():
+                    p = (float(points[i, 0]), float(points[i, 1]), float(points[i, 2]))
+                    clear[i] = k.point_clear(p)
         return clear
 
     def entered(self, points: Sequence[Sequence[float]]) -> set[int]:

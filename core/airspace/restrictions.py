@@ -101,6 +101,7 @@ class _Prisms:
         self.ceiling_m: FloatArray = np.array([v.ceiling_m + pad_m for v in volumes], dtype=float)
         self.tree = shapely.STRtree(self.footprints)
         shapely.prepare(self.footprints)
+        self._octagons: dict[float, tuple[FloatArray, NDArray[np.intp]]] = {}
 
     def points_inside(self, points: FloatArray) -> NDArray[np.intp]:
         """(point, volume) index pairs, shape (2, K), of points inside a grown volume."""
@@ -114,44 +115,73 @@ class _Prisms:
         return result
 
     def segment_hits(self, p0: Sequence[float], p1: Sequence[float]) -> list[int]:
-        """The grown volumes the straight segment enters. z is linear along it, so it is in
-        a volume's height band on one interval of its parameter; the segment enters the
-        volume iff that piece of it enters the footprint."""
-        if not len(self.footprints):
-            return []
-        a = np.asarray(p0[:3], dtype=float)
-        b = np.asarray(p1[:3], dtype=float)
-        line = (
-            shapely.points(a[:2])
-            if math.hypot(*(b[:2] - a[:2])) < 1e-9
-            else shapely.linestrings([a[:2], b[:2]])
-        )
-        candidates = self.tree.query(line, predicate="intersects")
-        if not len(candidates):
-            return []
-        dz = b[2] - a[2]
-        lo, hi = self.floor_m[candidates], self.ceiling_m[candidates]
-        if abs(dz) < 1e-12:
-            t0 = np.where((a[2] >= lo) & (a[2] <= hi), 0.0, 1.0)
-            t1 = np.where((a[2] >= lo) & (a[2] <= hi), 1.0, 0.0)
-        else:
-            with np.errstate(invalid="ignore"):
-                ta, tb = (lo - a[2]) / dz, (hi - a[2]) / dz
-            t0, t1 = np.minimum(ta, tb), np.maximum(ta, tb)
-            t0, t1 = np.where(t1 < 0.0, 1.0, t0), np.where(t0 > 1.0, 0.0, t1)
-            t0, t1 = np.clip(t0, 0.0, 1.0), np.clip(t1, 0.0, 1.0)
+        """The grown volumes the straight segment enters (`segments_hit` of one segment)."""
+        ends = np.concatenate([np.asarray(p0[:3], dtype=float), np.asarray(p1[:3], dtype=float)])
+        _, volumes = self.segments_hit(ends[None, :])
+        return sorted(int(i) for i in volumes)
+
+    def segments_hit(self, ends: FloatArray) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+        """(segment, volume) index pairs of the straight segments ((N, 6) rows x0, y0, z0,
+        x1, y1, z1) that enter a grown volume, all in one bulk tree query and one vectorised
+        narrow phase. z is linear along a segment, so it is in a volume's height band on one
+        interval of its parameter; the segment enters the volume iff that piece of it enters
+        the footprint."""
+        rows = np.asarray(ends, dtype=float).reshape(-1, 6)
+        empty = np.empty(0, dtype=np.intp)
+        if not len(self.footprints) or not len(rows):
+            return empty, empty
+        a, b = rows[:, :3], rows[:, 3:]
+        d = b[:, :2] - a[:, :2]
+        lines = shapely.linestrings(np.stack([a[:, :2], b[:, :2]], axis=1))
+        point = np.hypot(d[:, 0], d[:, 1]) < 1e-9
+        lines[point] = shapely.points(a[point, :2])
+        seg, vol = self.tree.query(lines, predicate="intersects")
+        if not len(seg):
+            return empty, empty
+        z0, dz = a[seg, 2], b[seg, 2] - a[seg, 2]
+        lo, hi = self.floor_m[vol], self.ceiling_m[vol]
+        flat = np.abs(dz) < 1e-12
+        in_band = (z0 >= lo) & (z0 <= hi)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            safe = np.where(flat, 1.0, dz)
+            ta, tb = (lo - z0) / safe, (hi - z0) / safe
+        t0, t1 = np.minimum(ta, tb), np.maximum(ta, tb)
+        t0, t1 = np.where(t1 < 0.0, 1.0, t0), np.where(t0 > 1.0, 0.0, t1)
+        t0 = np.where(flat, np.where(in_band, 0.0, 1.0), t0)
+        t1 = np.where(flat, np.where(in_band, 1.0, 0.0), t1)
+        t0, t1 = np.clip(t0, 0.0, 1.0), np.clip(t1, 0.0, 1.0)
         band = t1 >= t0
         if not band.any():
-            return []
-        ends0 = a[None, :2] + t0[band, None] * (b[:2] - a[:2])[None, :]
-        ends1 = a[None, :2] + t1[band, None] * (b[:2] - a[:2])[None, :]
+            return empty, empty
+        seg, vol, t0, t1 = seg[band], vol[band], t0[band], t1[band]
+        ends0 = a[seg, :2] + t0[:, None] * d[seg]
+        ends1 = a[seg, :2] + t1[:, None] * d[seg]
         pieces = shapely.linestrings(np.stack([ends0, ends1], axis=1))
         # A piece of zero length (a vertical segment, or a band touched at one height) is a
         # point for the predicate.
         short = np.hypot(*(ends1 - ends0).T) < 1e-9
         pieces[short] = shapely.points(ends0[short])
-        hit = shapely.intersects(self.footprints[candidates[band]], pieces)
-        return [int(i) for i in candidates[band][hit]]
+        hit = shapely.intersects(self.footprints[vol], pieces)
+        return seg[hit], vol[hit]
+
+    def octagons(self, margin_m: float) -> tuple[FloatArray, NDArray[np.intp]]:
+        """The `_octagon` vertices round every part of every grown footprint pushed out by
+        `margin_m` ((M, 2)), and the volume each is round: made once per margin (the corners
+        of a leg's graph and of its waypoint search are asked for again and again)."""
+        found = self._octagons.get(margin_m)
+        if found is None:
+            xy: list[FloatArray] = []
+            owner: list[int] = []
+            for i, footprint in enumerate(self.footprints.tolist()):
+                for part in shapely.get_parts(footprint).tolist():
+                    xy.append(_octagon(part, margin_m))
+                    owner.extend([i] * len(_OCTAGON))
+            found = (
+                np.vstack(xy) if xy else np.zeros((0, 2)),
+                np.asarray(owner, dtype=np.intp),
+            )
+            self._octagons[margin_m] = found
+        return found
 
 
 @functools.lru_cache(maxsize=16)
@@ -179,7 +209,8 @@ class VolumeKeepOut:
         self.pad_m = pad_m
         self._samples = _prisms(self.volumes, pad_m)
         self._segments = _prisms(self.volumes, pad_m + SEGMENT_EXTRA_M)
-        self._corner_volumes = self._near(leg)
+        self._corner_mask = np.zeros(len(self.volumes), dtype=bool)
+        self._corner_mask[self._near(leg)] = True
 
     def _near(self, leg: tuple[Point2, Point2] | None) -> list[int]:
         if leg is None:
@@ -196,25 +227,38 @@ class VolumeKeepOut:
 
     # -- the KeepOut protocol ----------------------------------------------------------------
     def point_clear(self, point: Point3) -> bool:
-        return int(self._segments.points_inside(np.asarray([point], dtype=float)).shape[1]) == 0
+        return bool(self.points_clear(np.asarray([point], dtype=float))[0])
 
     def segment_clear(self, p0: Point3, p1: Point3) -> bool:
-        return not self._segments.segment_hits(p0, p1)
+        return bool(self.segments_clear(np.asarray([[*p0, *p1]], dtype=float))[0])
 
     def samples_clear(self, samples: FloatArray) -> bool:
         return int(self._samples.points_inside(samples).shape[1]) == 0
+
+    def points_clear(self, points: FloatArray) -> NDArray[np.bool_]:
+        """`point_clear` of many waypoints ((N, 3)) in one bulk query."""
+        pts = np.asarray(points, dtype=float).reshape(-1, 3)
+        clear = np.ones(len(pts), dtype=bool)
+        clear[self._segments.points_inside(pts)[0]] = False
+        return clear
+
+    def segments_clear(self, ends: FloatArray) -> NDArray[np.bool_]:
+        """`segment_clear` of many segments ((N, 6) rows x0, y0, z0, x1, y1, z1) in one bulk
+        query: what a visibility graph checks its edges with."""
+        rows = np.asarray(ends, dtype=float).reshape(-1, 6)
+        clear = np.ones(len(rows), dtype=bool)
+        clear[self._segments.segments_hit(rows)[0]] = False
+        return clear
 
     def corners(self, altitude_m: float, margin_m: float) -> Sequence[Point2]:
         """The vertices of the outline of every volume near the leg standing at `altitude_m`
         (with the segments' pad), pushed out by `margin_m` with mitred joins: just outside
         each convex corner."""
         prisms = self._segments
-        found: list[Point2] = []
-        for i in self._corner_volumes:
-            if prisms.floor_m[i] <= altitude_m <= prisms.ceiling_m[i]:
-                for part in shapely.get_parts(prisms.footprints[i]).tolist():
-                    found.extend(_octagon(part, margin_m))
-        return found
+        xy, owner = prisms.octagons(margin_m)
+        standing = (prisms.floor_m[owner] <= altitude_m) & (altitude_m <= prisms.ceiling_m[owner])
+        chosen = xy[standing & self._corner_mask[owner]]
+        return [(float(x), float(y)) for x, y in chosen.tolist()]
 
     # -- what the leg was kept out of, for the answer ----------------------------------------
     def crossed_by(self, points: Sequence[Sequence[float]]) -> list[str]:
@@ -231,19 +275,21 @@ _OCTAGON = np.array(
 )
 
 
-def _octagon(part: Polygon, margin_m: float) -> list[Point2]:
-    """The vertices of the octagon whose sides are the outline's support lines in eight
-    directions pushed out by `margin_m`: it holds the outline grown by `margin_m`, and each
-    vertex lies at least `margin_m` from the outline (on two of those lines). Eight nodes
+def _octagon(part: Polygon, margin_m: float) -> FloatArray:
+    """The vertices ((8, 2)) of the octagon whose sides are the outline's support lines in
+    eight directions pushed out by `margin_m`: it holds the outline grown by `margin_m`, and
+    each vertex lies at least `margin_m` from the outline (on two of those lines). Eight nodes
     round a volume, whatever its vertex count (a circle has 32)."""
     xy = shapely.get_coordinates(part.exterior)
     support = (xy @ _OCTAGON.T).max(axis=0) + margin_m
-    corners = []
-    for k in range(8):
-        n1, n2 = _OCTAGON[k], _OCTAGON[(k + 1) % 8]
-        vertex = np.linalg.solve(np.array([n1, n2]), np.array([support[k], support[(k + 1) % 8]]))
-        corners.append((float(vertex[0]), float(vertex[1])))
-    return corners
+    n1, n2 = _OCTAGON, np.roll(_OCTAGON, -1, axis=0)
+    s1, s2 = support, np.roll(support, -1)
+    # The meeting point of n1 . v = s1 and n2 . v = s2 (Cramer's rule).
+    det = n1[:, 0] * n2[:, 1] - n1[:, 1] * n2[:, 0]
+    x = (s1 * n2[:, 1] - s2 * n1[:, 1]) / det
+    y = (n1[:, 0] * s2 - n2[:, 0] * s1) / det
+    result: FloatArray = np.column_stack([x, y])
+    return result
 
 
 def entered_volumes(samples: FloatArray, volumes: Sequence[KeepOutVolume]) -> list[str]:
