@@ -8,8 +8,12 @@ import math
 import numpy as np
 import pytest
 import shapely
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from shapely.geometry import box
 
+from core.airspace.checker import AirspaceChecker, Margins
+from core.airspace.obstacles import ObstacleIndex
 from core.airspace.restrictions import (
     SEGMENT_EXTRA_M,
     Restriction,
@@ -116,3 +120,82 @@ def test_volume_holding_finds_a_ground_point_inside_or_within_the_pad() -> None:
     assert volume_holding(0.0, 333.0, [GROUND]) is None
     assert volume_holding(0.0, 333.0, [GROUND], pad_m=5.0) == "ground"
     assert volume_holding(150.0, 0.0, [BAND]) is None  # its floor is at 40 m
+
+
+_coordinate = st.floats(-150.0, 150.0, allow_nan=False)
+_height = st.floats(0.0, 120.0, allow_nan=False)
+_ends = st.lists(
+    st.tuples(_coordinate, _coordinate, _height, _coordinate, _coordinate, _height),
+    min_size=1,
+    max_size=40,
+)
+_volumes = st.lists(
+    st.tuples(
+        _coordinate,
+        _coordinate,
+        st.floats(5.0, 40.0),
+        st.sampled_from([0.0, 30.0, 50.0]),
+        st.sampled_from([40.0, 80.0, math.inf]),
+    ),
+    min_size=1,
+    max_size=8,
+)
+
+
+def _made(drawn: list[tuple[float, float, float, float, float]]) -> list[KeepOutVolume]:
+    return [
+        KeepOutVolume(shapely.Point(x, y).buffer(size, quad_segs=4), floor, ceiling, f"v{k}")
+        for k, (x, y, size, floor, ceiling) in enumerate(drawn)
+        if ceiling > floor
+    ] or [BAND]
+
+
+@settings(max_examples=60, deadline=None)
+@given(_volumes, _ends, st.booleans())
+def test_bulk_checks_answer_as_one_at_a_time_and_as_shapely_does_on_level_edges(
+    drawn: list[tuple[float, float, float, float, float]],
+    rows: list[tuple[float, float, float, float, float, float]],
+    level: bool,
+) -> None:
+    """The bulk segment and waypoint checks (what a visibility graph asks) agree with the
+    same checks one at a time, and level edges and waypoints with shapely on the footprints
+    grown by the segments' pad (checked directly, volume by volume)."""
+    volumes = _made(drawn)
+    keep = VolumeKeepOut(volumes, pad_m=5.0)
+    ends = np.asarray(rows, dtype=float)
+    if level:
+        ends[:, 5] = ends[:, 2]
+    bulk = keep.segments_clear(ends)
+    single = [keep.segment_clear(tuple(row[:3]), tuple(row[3:])) for row in ends.tolist()]
+    assert bulk.tolist() == single
+    points = keep.points_clear(ends[:, :3])
+    assert points.tolist() == [keep.point_clear(tuple(row[:3])) for row in ends.tolist()]
+    pad = 5.0 + SEGMENT_EXTRA_M
+    for row, clear, point_clear in zip(ends.tolist(), bulk, points, strict=True):
+        at = [v for v in volumes if v.floor_m - pad <= row[2] <= v.ceiling_m + pad]
+        spot = shapely.Point(row[:2])
+        assert point_clear == all(spot.distance(v.footprint) > pad + 0.5 for v in at) or any(
+            abs(spot.distance(v.footprint) - pad) <= 0.5 for v in at
+        )
+        if level:
+            line = shapely.LineString([row[:2], row[3:5]])
+            distances = [line.distance(v.footprint) - pad for v in at]
+            if all(abs(d) > 0.5 for d in distances):  # the pad's polygon is within 0.5 m
+                assert clear == all(d > 0 for d in distances)
+
+
+def test_the_checker_asks_a_bulk_keep_out_once_for_many_edges() -> None:
+    """Edges and nodes checked in bulk with a restriction volume set answer as the checker's
+    one-at-a-time rule does (an edge through the band, one under it, one beside it)."""
+    keep = VolumeKeepOut([BAND, GROUND], pad_m=5.0)
+    checker = AirspaceChecker(ObstacleIndex([]).layer(5.0), Margins.for_search(1.0, 3.0), 150.0)
+    checker = AirspaceChecker(checker.layer, checker.margins, 150.0, keep_out=(keep,))
+    rng = np.random.default_rng(12)
+    ends = np.column_stack([rng.uniform(-100, 300, (64, 2)), rng.uniform(0, 120, 64)] * 2).reshape(
+        64, 6
+    )
+    bulk = checker.segments_clear(ends)
+    assert bulk.tolist() == [checker.segment_clear(row[:3], row[3:]) for row in ends.tolist()]
+    assert 0 < int(bulk.sum()) < len(bulk)
+    nodes = checker.points_clear(ends[:, :3])
+    assert nodes.tolist() == [checker.point_clear(row[:3]) for row in ends.tolist()]
