@@ -240,9 +240,12 @@ def _sparse(
         [np.full(len(n), o) for o, n in zip(own.tolist(), near, strict=True)] + [own]
     )
     j = np.concatenate([np.asarray(n, dtype=np.int64) for n in near] + [own])
-    pairs = {(min(a, b), max(a, b)) for a, b in zip(i.tolist(), j.tolist(), strict=True) if a != b}
-    pairs |= {(int(a), int(b)) for a, b in itertools.combinations(own.tolist(), 2)}
-    extra = np.array(sorted(pairs), dtype=np.int64).reshape(-1, 2)
+    # Each unordered pair once, in order (a leg among many keep-out corners has thousands).
+    first, second = np.triu_indices(len(own), k=1)
+    i, j = np.concatenate([i, own[first]]), np.concatenate([j, own[second]])
+    lo, hi = np.minimum(i, j), np.maximum(i, j)
+    apart = lo != hi
+    extra = np.unique(np.column_stack([lo[apart], hi[apart]]).astype(np.int64), axis=0)
     clear = checker.segments_clear(_ends(xy, extra[:, 0], extra[:, 1], altitude_m))
     rows = np.concatenate([rows, extra[clear, 0]])
     cols = np.concatenate([cols, extra[clear, 1]])
