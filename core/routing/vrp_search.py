@@ -2,106 +2,108 @@
 with reloads at depots) stated as a `pyvrp.ProblemData`: the one entry point the dispatch layer
 and `bench.mtvrptwr` share, so the benchmark measures what dispatch runs.
 
-PyVRP 0.14's solver is an iterated local search with late-acceptance hill climbing. On the
-multi-trip instances with release times (bench.mtvrptwr) its defaults (a history of 300
-solutions, 50 granular neighbours) do well on clustered customers but, for budgets of seconds,
-let the current solution drift far from the best on scattered ones. The search here runs the
-solver in phases on one budget, each result kept only if feasible and cheaper:
+PyVRP 0.14's solver is an iterated local search (ILS) with late-acceptance hill climbing. The
+search here keeps that solver, built exactly as `pyvrp.solve` builds it (same seed, same
+parameters), as its backbone for the whole budget, and adds side runs that cannot change the
+backbone's trajectory:
 
-1. PyVRP exactly as `pyvrp.solve` runs it, same seed, for 40 % of the budget: what PyVRP alone
-   would have found by then is the floor;
-2. an exploration run from a new random start with a history of 50 and 25 neighbours (more
-   iterations per second, less drift), for 25 %;
-3. intensification: four short runs with those settings, each from the best solution so far,
-   its trips first dealt to the vehicles anew (`vrp_trips.reassign_trips`: the same trips and
-   cost, the schedules' slack elsewhere).
+- the backbone is PyVRP's own `IteratedLocalSearch` loop, driven through its public stopping
+  criterion and callbacks; after n iterations its best solution is exactly what
+  `pyvrp.solve(..., stop=MaxIterations(n))` returns with the same seed (a test checks it);
+- at 40, 55, 70 and 85 % of the budget, the stopping criterion pauses the backbone for a side
+  run: a short ILS with its own random stream and penalty manager, a late-acceptance history
+  of 50 and 25 granular neighbours (PyVRP: 300 and 50), from the best solution so far with its
+  trips dealt to the vehicles anew (`vrp_trips.reassign_trips`: the same trips and cost, the
+  schedules' slack elsewhere);
+- the answer is the best of the backbone's best and the side runs' results (feasible first).
 
-Every phase ends at its share of one monotonic deadline (and, for reproducible tests, of an
-optional iteration cap), so the whole search honours `budget_s`. The settings were measured in
-bench.mtvrptwr (README).
+So at an equal number of backbone iterations the answer is never costlier than PyVRP alone,
+by construction. On a wall clock the side runs take `SIDE_SHARE` of the budget from the
+backbone: the answer is never costlier than PyVRP alone at (1 - SIDE_SHARE) of the budget, and
+the side runs have to earn the rest (bench.mtvrptwr, README).
 """
 
 from __future__ import annotations
 
 import random
 import time
-from dataclasses import dataclass
-from enum import Enum
+from dataclasses import dataclass, field
 
 import pyvrp
-from pyvrp.IteratedLocalSearch import IteratedLocalSearchParams
-from pyvrp.search import NeighbourhoodParams
+from pyvrp import IteratedLocalSearch, PenaltyManager, RandomNumberGenerator, Solution
+from pyvrp.IteratedLocalSearch import IteratedLocalSearchCallbacks, IteratedLocalSearchParams
+from pyvrp.search import LocalSearch, NeighbourhoodParams, PerturbationManager, compute_neighbours
 
 from core.routing.vrp_trips import reassign_trips
 
-# Late-acceptance history of our phases (PyVRP's default is 300).
+# Late-acceptance history of the side runs (PyVRP's default is 300).
 HISTORY_LENGTH = 50
-# Granular neighbourhood per client of our phases (PyVRP's default is 50): half the moves to
+# Granular neighbourhood per client of the side runs (PyVRP's default is 50): half the moves to
 # evaluate, 2.3 times the iterations per CPU second on R210R0.5.
 NUM_NEIGHBOURS = 25
-
-
-class _Start(Enum):
-    """Where a phase starts."""
-
-    RANDOM = "random"  # PyVRP's own construction
-    BEST = "best"  # the best solution so far, its trips dealt to the vehicles anew
-
-
-@dataclass(frozen=True)
-class _Phase:
-    """One PyVRP run of the search: its share of the budget, its parameters, its start."""
-
-    share: float
-    params: pyvrp.SolveParams
-    start: _Start
-
+# Share of the budget the side runs take from the backbone, in total.
+SIDE_SHARE = 0.25
+# Where in the budget (share of it elapsed) each side run starts.
+SIDE_RUN_AT = (0.4, 0.55, 0.7, 0.85)
 
 _PYVRP = pyvrp.SolveParams()
-_OURS = pyvrp.SolveParams(
+_SIDE = pyvrp.SolveParams(
     ils=IteratedLocalSearchParams(history_length=HISTORY_LENGTH),
     neighbourhood=NeighbourhoodParams(num_neighbours=NUM_NEIGHBOURS),
 )
-_INTENSIFICATION_PHASES = 4
-# The phases in order; their shares sum to 1.
-_PHASES = (
-    _Phase(0.4, _PYVRP, _Start.RANDOM),
-    _Phase(0.25, _OURS, _Start.RANDOM),
-    *[_Phase(0.35 / _INTENSIFICATION_PHASES, _OURS, _Start.BEST)] * _INTENSIFICATION_PHASES,
-)
+_SIDE_RUN_SHARE = SIDE_SHARE / len(SIDE_RUN_AT)
+
+
+def _backbone(
+    data: pyvrp.ProblemData, seed: int, callbacks: IteratedLocalSearchCallbacks
+) -> IteratedLocalSearch:
+    """PyVRP's ILS exactly as `pyvrp.solve` (0.14.1) builds it with default parameters."""
+    params = _PYVRP
+    rng = RandomNumberGenerator(seed=seed)
+    neighbours = compute_neighbours(data, params.neighbourhood)
+    ls = LocalSearch(data, rng, neighbours, PerturbationManager(params.perturbation))
+    for op in params.operators:
+        if op.supports(data):
+            ls.add_operator(op(data))
+    pm = PenaltyManager(params.penalty.midpoint_penalties(data), params.penalty)
+    init = ls(Solution.make_random(data, rng), pm.max_cost_evaluator(), exhaustive=True)
+    ils_params = IteratedLocalSearchParams(
+        num_iters_no_improvement=params.ils.num_iters_no_improvement,
+        history_length=params.ils.history_length,
+        exhaustive_on_best=params.ils.exhaustive_on_best,
+        callbacks=callbacks,
+    )
+    return IteratedLocalSearch(data, pm, ls, init, ils_params)
 
 
 @dataclass
 class _Stop:
-    """A PyVRP stopping criterion: a monotonic deadline and an optional iteration cap."""
+    """A PyVRP stopping criterion: a monotonic deadline and an optional iteration cap.
+
+    Like `pyvrp.stop.MaxIterations`, a cap of n lets exactly n iterations run.
+    """
 
     deadline: float
     max_iterations: int | None = None
-    iterations: int = 0
+    calls: int = 0
 
     def __call__(self, best_cost: int) -> bool:  # noqa: ARG002 (PyVRP passes it)
         """True once the deadline has passed or the cap is reached (PyVRP's protocol)."""
-        if self.max_iterations is not None and self.iterations >= self.max_iterations:
+        self.calls += 1
+        if self.max_iterations is not None and self.calls > self.max_iterations:
             return True
-        self.iterations += 1
         return time.monotonic() >= self.deadline
 
 
-def _run(
-    data: pyvrp.ProblemData,
-    stop: _Stop,
-    seed: int,
-    params: pyvrp.SolveParams,
-    start: pyvrp.Solution | None,
-) -> pyvrp.Solution:
-    """One PyVRP run from `start` (PyVRP builds a random one when None)."""
+def _run(data: pyvrp.ProblemData, stop: _Stop, seed: int, start: pyvrp.Solution) -> pyvrp.Solution:
+    """One side run from `start`: its own random stream and penalties, the side parameters."""
     result = pyvrp.solve(
         data,
         stop=stop,
         seed=seed,
         collect_stats=False,
         display=False,
-        params=params,
+        params=_SIDE,
         initial_solution=start,
     )
     return result.best
@@ -111,12 +113,67 @@ def _better(data: pyvrp.ProblemData, candidate: pyvrp.Solution, incumbent: pyvrp
     """Whether `candidate` should replace `incumbent`: feasible first, then a lower objective.
 
     The objective is PyVRP's own (distance, duration, fixed vehicle, overtime and prize costs),
-    so whatever dispatch states in `data` is what the phases compete on.
+    so whatever dispatch states in `data` is what the runs compete on.
     """
     if candidate.is_feasible() != incumbent.is_feasible():
         return candidate.is_feasible()
     objective = pyvrp.CostEvaluator([0.0] * data.num_load_dimensions, 0.0, 0.0)
     return objective.penalised_cost(candidate) < objective.penalised_cost(incumbent)
+
+
+@dataclass
+class _Search(IteratedLocalSearchCallbacks):
+    """The backbone's stopping criterion and callbacks: side runs between its iterations.
+
+    It only reads the backbone's solutions (immutable) and never touches its random stream,
+    local search or penalty manager, so the backbone's trajectory stays PyVRP's.
+    """
+
+    data: pyvrp.ProblemData
+    seed: int
+    start: float
+    budget_s: float
+    max_iterations: int | None
+    stop: _Stop
+    best: pyvrp.Solution | None = None  # the best of the backbone and the side runs
+    side_runs: int = 0
+    rng: random.Random = field(default_factory=random.Random)
+
+    def on_start(self, ils: IteratedLocalSearch) -> None:
+        """The backbone's initial solution is its first best."""
+        self._offer(ils.initial_solution)
+
+    def on_best(self, best: pyvrp.Solution) -> None:
+        """Every new best of the backbone competes for the answer."""
+        self._offer(best)
+
+    def __call__(self, best_cost: int) -> bool:
+        """The backbone's stopping criterion; runs a side run first when one is due."""
+        if self.side_runs < len(SIDE_RUN_AT) and self._progress() >= SIDE_RUN_AT[self.side_runs]:
+            self._side_run()
+        return self.stop(best_cost)
+
+    def _progress(self) -> float:
+        """Share of the search done: backbone iterations when capped, else the clock."""
+        if self.max_iterations is not None:
+            return self.stop.calls / self.max_iterations
+        return (time.monotonic() - self.start) / self.budget_s
+
+    def _side_run(self) -> None:
+        """A short ILS from the best so far, its trips dealt anew; kept if better."""
+        self.side_runs += 1
+        assert self.best is not None  # on_start has run
+        dealt = reassign_trips(self.data, self.best, self.rng)
+        origin = self.best if dealt is None else dealt
+        deadline = min(self.stop.deadline, time.monotonic() + _SIDE_RUN_SHARE * self.budget_s)
+        cap = None
+        if self.max_iterations is not None:
+            cap = max(1, round(_SIDE_RUN_SHARE * self.max_iterations))
+        self._offer(_run(self.data, _Stop(deadline, cap), self.seed + self.side_runs, origin))
+
+    def _offer(self, candidate: pyvrp.Solution) -> None:
+        if self.best is None or _better(self.data, candidate, self.best):
+            self.best = candidate
 
 
 def search_vrp(
@@ -128,30 +185,25 @@ def search_vrp(
 ) -> pyvrp.Solution:
     """The best solution found for `data` within `budget_s` seconds of the monotonic clock.
 
-    `max_iterations` caps the total number of solver iterations as well (split between the
-    phases as the budget is), which makes a run independent of the machine's speed: tests and
-    development comparisons use it, dispatch does not.
+    `max_iterations` caps the backbone's iterations as well (each side run gets its share of
+    the cap, as it does of the budget), which makes a run independent of the machine's speed:
+    tests and development comparisons use it, dispatch does not.
     """
     if not budget_s > 0:
         raise ValueError("budget_s must be > 0")
     if max_iterations is not None and max_iterations < 1:
         raise ValueError("max_iterations must be >= 1")
     start = time.monotonic()
-    rng = random.Random(seed)
-    best: pyvrp.Solution | None = None
-    elapsed_share = 0.0
-    for index, phase in enumerate(_PHASES):
-        elapsed_share += phase.share
-        deadline = start + elapsed_share * budget_s
-        if best is not None and time.monotonic() >= deadline:
-            continue
-        cap = None if max_iterations is None else max(1, round(phase.share * max_iterations))
-        origin = None
-        if phase.start is _Start.BEST and best is not None:
-            dealt = reassign_trips(data, best, rng)
-            origin = best if dealt is None else dealt
-        candidate = _run(data, _Stop(deadline, cap), seed + index, phase.params, origin)
-        if best is None or _better(data, candidate, best):
-            best = candidate
-    assert best is not None  # the first phase always runs
-    return best
+    search = _Search(
+        data,
+        seed,
+        start,
+        budget_s,
+        max_iterations,
+        _Stop(start + budget_s, max_iterations),
+        rng=random.Random(seed),
+    )
+    backbone = _backbone(data, seed, search).run(search, collect_stats=False, display=False)
+    search._offer(backbone.best)
+    assert search.best is not None  # on_start has run
+    return search.best

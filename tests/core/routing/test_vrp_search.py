@@ -68,8 +68,8 @@ def test_feasible_with_reloads() -> None:
 
 
 @pytest.fixture
-def phases(monkeypatch: pytest.MonkeyPatch) -> list[pyvrp.Solution]:
-    """The result of every phase of the searches run in the test, in order."""
+def side_runs(monkeypatch: pytest.MonkeyPatch) -> list[pyvrp.Solution]:
+    """The result of every side run of the searches run in the test, in order."""
     results: list[pyvrp.Solution] = []
     original = vrp_search._run
 
@@ -82,23 +82,53 @@ def phases(monkeypatch: pytest.MonkeyPatch) -> list[pyvrp.Solution]:
     return results
 
 
-def test_never_costlier_than_its_first_phase(phases: list[pyvrp.Solution]) -> None:
-    for seed in range(3):
-        phases.clear()
-        best = search_vrp(tiny_problem(), budget_s=30.0, seed=seed, max_iterations=60)
-        assert len(phases) == len(vrp_search._PHASES)
-        assert phases[0].is_feasible()
-        assert best.is_feasible()
-        assert best.distance_cost() <= min(p.distance_cost() for p in phases if p.is_feasible())
+@pytest.fixture
+def backbones(monkeypatch: pytest.MonkeyPatch) -> list[pyvrp.Solution]:
+    """The best solution of the backbone of every search run in the test, in order."""
+    results: list[pyvrp.Solution] = []
+    original = vrp_search._backbone
+
+    def recording(*args: object, **kwargs: object) -> pyvrp.IteratedLocalSearch:
+        ils = original(*args, **kwargs)  # type: ignore[arg-type]
+        run = ils.run
+
+        def recorded_run(*a: object, **k: object) -> pyvrp.Result:
+            result = run(*a, **k)  # type: ignore[arg-type]
+            results.append(result.best)
+            return result
+
+        ils.run = recorded_run  # type: ignore[method-assign]
+        return ils
+
+    monkeypatch.setattr(vrp_search, "_backbone", recording)
+    return results
 
 
-def test_first_phase_is_pyvrp_alone(phases: list[pyvrp.Solution]) -> None:
-    """The floor: the first phase is what `pyvrp.solve` finds with the same seed and stop."""
+@pytest.mark.parametrize("seed", [0, 7])
+def test_backbone_is_pyvrp_alone(
+    seed: int, backbones: list[pyvrp.Solution], side_runs: list[pyvrp.Solution]
+) -> None:
+    """The side runs leave PyVRP's trajectory alone: after n iterations the backbone's best is
+    exactly what `pyvrp.solve` finds with the same seed and n iterations."""
     data = tiny_problem()
-    search_vrp(data, budget_s=30.0, seed=7, max_iterations=100)
-    first = round(vrp_search._PHASES[0].share * 100)
-    alone = pyvrp.solve(data, stop=MaxIterations(first), seed=7, collect_stats=False).best
-    assert phases[0] == alone
+    best = search_vrp(data, budget_s=30.0, seed=seed, max_iterations=200)
+    alone = pyvrp.solve(data, stop=MaxIterations(200), seed=seed, collect_stats=False).best
+    assert len(side_runs) == len(vrp_search.SIDE_RUN_AT)
+    assert backbones == [alone]
+    assert best.is_feasible()
+    assert best.distance_cost() <= alone.distance_cost()
+
+
+def test_answer_is_the_best_of_backbone_and_side_runs(
+    backbones: list[pyvrp.Solution], side_runs: list[pyvrp.Solution]
+) -> None:
+    for seed in range(3):
+        backbones.clear()
+        side_runs.clear()
+        best = search_vrp(tiny_problem(), budget_s=30.0, seed=seed, max_iterations=60)
+        assert best.is_feasible()
+        candidates = [s for s in [*backbones, *side_runs] if s.is_feasible()]
+        assert best.distance_cost() == min(s.distance_cost() for s in candidates)
 
 
 def test_budget_is_a_deadline(monkeypatch: pytest.MonkeyPatch) -> None:
