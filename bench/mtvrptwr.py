@@ -2,13 +2,17 @@
 
     python -m bench.mtvrptwr                                  # every instance, 30 s each
     python -m bench.mtvrptwr --budget-s 10 --instances R201R0.5 C201R0.5 --seed 1
+    python -m bench.mtvrptwr --budget-s 600 --max-iterations 20000  # machine-independent
 
 For each instance, `search_vrp` (ours, what dispatch runs) and PyVRP alone (`pyvrp.solve`, the
 same wall-clock budget and seed) side by side: cost, the proven optimum of the `.sol` file and
 the gap of each, then mean and max gaps. Every solution is checked twice: PyVRP's own
 `is_feasible`, and `bench.mtvrptwr_read.check_solution`, which re-reads the instance with its own
 parser and recomputes windows, release times, loads and the DIMACS cost (it must equal PyVRP's
-distance). Exits 1 if a solution fails a check; prints a note and exits 0 without the data.
+distance). With `--max-iterations N` both solvers also stop after N iterations (ours: N of
+its PyVRP backbone, plus its side runs), which compares them independently of the machine's
+load as long as the cap, not the clock, ends the runs. Exits 1 if a solution fails a check;
+prints a note and exits 0 without the data.
 """
 
 from __future__ import annotations
@@ -22,24 +26,35 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import pyvrp
-from pyvrp.stop import MaxRuntime
+from pyvrp.stop import MaxIterations, MaxRuntime, MultipleCriteria, StoppingCriterion
 
 from bench.mtvrptwr_read import check_solution, read_instance, read_known_solution, split_trips
 from core.routing.vrp_search import search_vrp
 
 DATA = Path(__file__).resolve().parents[1] / ".." / "shared" / "mtvrptwr"
 
-Solver = Callable[[pyvrp.ProblemData, float, int], pyvrp.Solution]
+# (data, budget_s, seed, max_iterations) -> solution
+Solver = Callable[[pyvrp.ProblemData, float, int, int | None], pyvrp.Solution]
 
 
-def pyvrp_alone(data: pyvrp.ProblemData, budget_s: float, seed: int) -> pyvrp.Solution:
+def pyvrp_alone(
+    data: pyvrp.ProblemData, budget_s: float, seed: int, max_iterations: int | None
+) -> pyvrp.Solution:
     """The reference: PyVRP's default solver, nothing around it."""
-    return pyvrp.solve(
-        data, stop=MaxRuntime(budget_s), seed=seed, collect_stats=False, display=False
-    ).best
+    stop: StoppingCriterion = MaxRuntime(budget_s)
+    if max_iterations is not None:
+        stop = MultipleCriteria([stop, MaxIterations(max_iterations)])
+    return pyvrp.solve(data, stop=stop, seed=seed, collect_stats=False, display=False).best
 
 
-SOLVERS: dict[str, Solver] = {"ours": search_vrp, "pyvrp": pyvrp_alone}
+def ours(
+    data: pyvrp.ProblemData, budget_s: float, seed: int, max_iterations: int | None
+) -> pyvrp.Solution:
+    """What dispatch runs."""
+    return search_vrp(data, budget_s, seed, max_iterations=max_iterations)
+
+
+SOLVERS: dict[str, Solver] = {"ours": ours, "pyvrp": pyvrp_alone}
 
 
 @dataclass(frozen=True)
@@ -80,11 +95,13 @@ def judge(path: Path, data: pyvrp.ProblemData, solution: pyvrp.Solution, seconds
     return Outcome(check.cost, gap, seconds, not problems, tuple(problems))
 
 
-def run(path: Path, solver: Solver, budget_s: float, seed: int) -> Outcome:
+def run(
+    path: Path, solver: Solver, budget_s: float, seed: int, max_iterations: int | None
+) -> Outcome:
     """Load `path` as PyVRP does (DIMACS rounding), solve it, judge the result."""
     data = pyvrp.read(path, round_func="dimacs")
     start = time.monotonic()
-    solution = solver(data, budget_s, seed)
+    solution = solver(data, budget_s, seed, max_iterations)
     return judge(path, data, solution, time.monotonic() - start)
 
 
@@ -106,12 +123,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--budget-s", type=float, default=30.0, help="seconds per solve")
     parser.add_argument("--instances", nargs="*", default=None, help="names, e.g. R201R0.5")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument(
+        "--max-iterations", type=int, default=None, help="iteration cap of both solvers as well"
+    )
     args = parser.parse_args(argv)
     if not DATA.is_dir():
         print(f"no data at {DATA.resolve()}: nothing to run")
         return 0
     paths = instances(args.instances)
-    print(f"budget {args.budget_s:g} s per solve, seed {args.seed}; gaps to the proven optima")
+    cap = "" if args.max_iterations is None else f", at most {args.max_iterations} iterations"
+    print(f"budget {args.budget_s:g} s per solve{cap}, seed {args.seed}; gaps to the proven optima")
     print(
         f"{'instance':<10} {'optimum':>7} | {'ours':>6} {'gap %':>6} {'s':>5} "
         f"| {'pyvrp':>6} {'gap %':>6} {'s':>5} | ok"
@@ -123,7 +144,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         known = read_known_solution(path.with_suffix(".sol"))
         optimum = f"{known.cost}{'' if known.optimal else '*'}"
         outcome = {
-            name: run(path, solver, args.budget_s, args.seed) for name, solver in SOLVERS.items()
+            name: run(path, solver, args.budget_s, args.seed, args.max_iterations)
+            for name, solver in SOLVERS.items()
         }
         for name, result in outcome.items():
             gaps[name].append(result.gap_pct)

@@ -50,7 +50,9 @@ def test_flags_broken_solutions() -> None:
 def test_main_judges_a_run(
     monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    def optimum(data: pyvrp.ProblemData, _budget_s: float, _seed: int) -> pyvrp.Solution:
+    def optimum(
+        data: pyvrp.ProblemData, _budget_s: float, _seed: int, _cap: int | None
+    ) -> pyvrp.Solution:
         return pyvrp.read_solution(INSTANCE.with_suffix(".sol"), data)
 
     monkeypatch.setitem(mtvrptwr.SOLVERS, "ours", optimum)
