@@ -5,7 +5,7 @@ trip in which order; but the local search sees the vehicles' schedules. A trip s
 two others on a busy vehicle cannot take one more client without pushing every later trip past
 its windows, although another vehicle has room for it. `reassign_trips` deals the trips of a
 solution to the vehicles again (randomised list scheduling, earliest release first), so a new
-search phase starts from a solution of the same cost whose slack lies elsewhere.
+side run of the search starts from a solution of the same cost whose slack lies elsewhere.
 """
 
 from __future__ import annotations
