@@ -214,20 +214,7 @@ class PlanService:
         count = len(request.deliveries)
         rendered = render.render(plan, count, context.model.projection, context.vehicle)
         rendered.summary["restrictions_avoided"] = avoided(airspace, plan, kept, request)
-        record = PlanRecord(
-            tenant_id=self.tenant_id,
-            city_id=context.model.city_id,
-            city_version=context.model.version,
-            vehicle_id=context.vehicle_id,
-            status=rendered.status,
-            request_json=request.model_dump_json(),
-            summary_json=_finite_json(rendered.summary),
-            unserved_json=_finite_json(rendered.unserved),
-            route_json=_finite_json(rendered.route),
-            excluded_stations_json=json.dumps(
-                [{"id": e.id, "reason": e.reason, "message": e.message} for e in excluded]
-            ),
-        )
+        record = self._new_record(request, context, context.vehicle_id, rendered, excluded)
         return record, rendered
 
     def _plan(
@@ -329,11 +316,24 @@ class PlanService:
             power_w,
         )
         rendered = fleet.plan
-        record = PlanRecord(
+        record = self._new_record(request, context, request.vehicle_id, rendered, excluded)
+        record.dispatch_json = _finite_json(fleet.dispatch)
+        return record, rendered
+
+    def _new_record(
+        self,
+        request: PlanRequest,
+        context: PlanningContext,
+        vehicle_id: str | None,
+        rendered: render.RenderedPlan,
+        excluded: Sequence[ErrorItem],
+    ) -> PlanRecord:
+        """The stored form of a computed plan (not added to the session)."""
+        return PlanRecord(
             tenant_id=self.tenant_id,
             city_id=context.model.city_id,
             city_version=context.model.version,
-            vehicle_id=request.vehicle_id,
+            vehicle_id=vehicle_id,
             status=rendered.status,
             request_json=request.model_dump_json(),
             summary_json=_finite_json(rendered.summary),
@@ -342,9 +342,7 @@ class PlanService:
             excluded_stations_json=json.dumps(
                 [{"id": e.id, "reason": e.reason, "message": e.message} for e in excluded]
             ),
-            dispatch_json=_finite_json(fleet.dispatch),
         )
-        return record, rendered
 
     def _plan_fleet(
         self,
