@@ -5,7 +5,8 @@ from __future__ import annotations
 
 import json
 import time
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import asdict, dataclass
 from datetime import UTC, datetime
 from typing import Any
@@ -246,8 +247,7 @@ class PlanService:
                 )
             except ValueError as exc:
                 raise UnprocessableError(str(exc)) from exc
-            began = time.monotonic()
-            try:
+            with self._core_call():
                 if not airspace.restrictions:
                     plan = plan_deliveries(
                         job,
@@ -270,14 +270,21 @@ class PlanService:
                     self.resources.leg_planner,
                 )
                 return plan, window.volumes
-            except PlanningTimeoutError as exc:
-                raise PlanningTimeout(str(exc)) from exc
-            except ValueError as exc:
-                raise UnprocessableError(str(exc)) from exc
-            finally:
-                self.resources.metrics.planning_duration.labels("plan").observe(
-                    time.monotonic() - began
-                )
+
+    @contextmanager
+    def _core_call(self) -> Iterator[None]:
+        """A planning call into core: its errors as the API's, its time on the metrics."""
+        began = time.monotonic()
+        try:
+            yield
+        except PlanningTimeoutError as exc:
+            raise PlanningTimeout(str(exc)) from exc
+        except ValueError as exc:
+            raise UnprocessableError(str(exc)) from exc
+        finally:
+            self.resources.metrics.planning_duration.labels("plan").observe(
+                time.monotonic() - began
+            )
 
     def _compute_fleet(
         self,
@@ -377,8 +384,7 @@ class PlanService:
                 )
             except ValueError as exc:
                 raise UnprocessableError(str(exc)) from exc
-            began = time.monotonic()
-            try:
+            with self._core_call():
                 return plan_fleet(
                     job,
                     context.model.index,
@@ -387,14 +393,6 @@ class PlanService:
                     leg_planner=restricted_leg_planner(volumes)
                     if volumes
                     else self.resources.leg_planner,
-                )
-            except PlanningTimeoutError as exc:
-                raise PlanningTimeout(str(exc)) from exc
-            except ValueError as exc:
-                raise UnprocessableError(str(exc)) from exc
-            finally:
-                self.resources.metrics.planning_duration.labels("plan").observe(
-                    time.monotonic() - began
                 )
 
     def _fleet_job(

@@ -12,7 +12,7 @@ import math
 from dataclasses import dataclass, field
 
 from core.model import LegResult, Vehicle
-from core.routing.types import StopKind, Unserved
+from core.routing.types import StopKind, Unserved, _finite, _require
 
 __all__ = [
     "DEFAULT_RESERVE_FRACTION",
@@ -42,16 +42,6 @@ class Objective(enum.StrEnum):
     ENERGY = "energy"
     DURATION = "duration"
     VEHICLES = "vehicles"
-
-
-def _require(condition: bool, message: str) -> None:
-    if not condition:
-        raise ValueError(message)
-
-
-def _finite(**values: float) -> None:
-    for name, value in values.items():
-        _require(math.isfinite(value), f"{name} must be finite, got {value!r}")
 
 
 @dataclass(frozen=True)
